@@ -1,0 +1,1 @@
+"""Euler angles: all 12 axis sequences, intrinsic and extrinsic. Being written."""

@@ -1,0 +1,1 @@
+"""Exact solutions: torque-free and damped rigid-body motion. Being written."""

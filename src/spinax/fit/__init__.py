@@ -1,0 +1,1 @@
+"""Identification of inertia and torques from observed motion. Being written."""

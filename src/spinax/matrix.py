@@ -1,0 +1,1 @@
+"""Rotation matrices and direction cosines (R = R^GB, body → global). Being written."""

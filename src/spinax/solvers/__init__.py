@@ -1,0 +1,5 @@
+"""Rotation integrators as diffrax solvers on ``spinax.RigidBodyTerm``."""
+
+# --- geometric, symplectic and splitting solvers ---
+
+# --- DEM schemes ---

@@ -1,0 +1,1 @@
+"""Special functions in JAX: Jacobi elliptic functions, elliptic integrals. Being written."""
