@@ -1,0 +1,4 @@
+"""Vector fields and diffrax terms for rigid-body rotation (layer 3)."""
+
+from ._term import RigidBodyTerm as RigidBodyTerm
+from ._vector_field import vector_field as vector_field

@@ -1,0 +1,20 @@
+"""Models: the state, inertia models, torque laws and the rigid body (layer 2)."""
+
+from ._body import RigidBody as RigidBody
+from ._euler_equations import euler_equations as euler_equations
+from ._inertia import AbstractDiagonalInertia as AbstractDiagonalInertia
+from ._inertia import AbstractInertia as AbstractInertia
+from ._inertia import InertiaTensor as InertiaTensor
+from ._inertia import PrincipalMoments as PrincipalMoments
+from ._inertia import Sphere as Sphere
+from ._inertia import SymmetricTop as SymmetricTop
+from ._state import State as State
+from ._torque import AbstractTorque as AbstractTorque
+from ._torque import BodyTorque as BodyTorque
+from ._torque import Damping as Damping
+from ._torque import GlobalTorque as GlobalTorque
+from ._torque import Gravity as Gravity
+from ._torque import NoTorque as NoTorque
+from ._torque import ProportionalDamping as ProportionalDamping
+from ._torque import TorqueFunction as TorqueFunction
+from ._torque import TorqueSum as TorqueSum

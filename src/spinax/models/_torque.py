@@ -1,0 +1,209 @@
+"""Torque models: callables ``torque(t, state, args)`` returning the body-frame torque ``T^B``.
+
+Every model broadcasts its parameters against the state's batch axes, so one model with
+unbatched parameters acts on a whole batch and a model with leading axis N gives each body its
+own parameters. Torques add: ``Damping(c) + Gravity(m, r, g)`` is their sum.
+"""
+
+import abc
+from collections.abc import Callable
+from typing import Any
+
+import equinox as eqx
+import jax.numpy as jnp
+from jaxtyping import Array, ArrayLike, Float, Real
+
+from .. import quaternion
+from .._math import cross
+from .._shapes import check_last_axis
+from ._inertia import AbstractInertia
+from ._state import State
+from ._validation import FINITE, NON_NEGATIVE, as_float, validated
+
+
+def _like_omega(value: Array, state: State) -> Float[Array, "*batch 3"]:
+    """``value`` broadcast to the shape of ``state.omega``, in its dtype."""
+    shape = jnp.broadcast_shapes(value.shape, state.omega.shape)
+    return jnp.broadcast_to(value, shape).astype(state.omega.dtype)
+
+
+def _to_body(state: State, v_global: Float[Array, "*batch 3"]) -> Float[Array, "*batch 3"]:
+    """Global components to body components, ``v^B = Rᵀ v^G = q* [0, v^G] q``."""
+    # q* spelt out: quaternion.conjugate does not broadcast a (4,) sign vector over a batch
+    # under jax_numpy_rank_promotion="raise" (reported to its owner).
+    q_conj = jnp.concatenate([state.q[..., :1], -state.q[..., 1:]], axis=-1)
+    return quaternion.rotate(q_conj, v_global)
+
+
+class AbstractTorque(eqx.Module):
+    """A torque law: ``torque(t, state, args)`` is the body-frame torque ``T^B`` (*batch, 3)."""
+
+    @abc.abstractmethod
+    def __call__(
+        self, t: Real[ArrayLike, ""], state: State, args: Any = None
+    ) -> Float[Array, "*batch 3"]:
+        """The body-frame torque at time ``t`` and state ``state``."""
+
+    def on(
+        self, inertia: AbstractInertia, t: Real[ArrayLike, ""], state: State, args: Any = None
+    ) -> Float[Array, "*batch 3"]:
+        """The torque on a body of the given inertia (only some laws need the inertia)."""
+        return self(t, state, args)
+
+    def __add__(self, other: "AbstractTorque") -> "TorqueSum":
+        if not isinstance(other, AbstractTorque):
+            return NotImplemented
+        return TorqueSum((*_summands(self), *_summands(other)))
+
+
+def _summands(torque: AbstractTorque) -> tuple[AbstractTorque, ...]:
+    return torque.torques if isinstance(torque, TorqueSum) else (torque,)
+
+
+class TorqueSum(AbstractTorque):
+    """The sum of several torque laws (what ``a + b`` builds)."""
+
+    torques: tuple[AbstractTorque, ...]
+
+    def __call__(self, t, state, args=None):
+        return sum((torque(t, state, args) for torque in self.torques), jnp.zeros_like(state.omega))
+
+    def on(self, inertia, t, state, args=None):
+        parts = (torque.on(inertia, t, state, args) for torque in self.torques)
+        return sum(parts, jnp.zeros_like(state.omega))
+
+
+class NoTorque(AbstractTorque):
+    """A torque-free body: ``T^B = 0``."""
+
+    def __call__(self, t, state, args=None):
+        return jnp.zeros_like(state.omega)
+
+
+class BodyTorque(AbstractTorque):
+    """A torque constant in the body frame (it turns with the body).
+
+    Attributes:
+        value: ``T^B``, shape ``(*batch, 3)``.
+    """
+
+    value: Float[Array, "*batch 3"]
+
+    def __init__(self, value: Float[ArrayLike, "*batch 3"]):
+        self.value = validated(
+            "BodyTorque", check_last_axis(value, 3, "BodyTorque.value"), [FINITE]
+        )
+
+    def __call__(self, t, state, args=None):
+        return _like_omega(self.value, state)
+
+
+class GlobalTorque(AbstractTorque):
+    """A torque constant in the global frame: ``T^B = Rᵀ T^G = q* [0, T^G] q``.
+
+    Attributes:
+        value: ``T^G``, shape ``(*batch, 3)``.
+    """
+
+    value: Float[Array, "*batch 3"]
+
+    def __init__(self, value: Float[ArrayLike, "*batch 3"]):
+        value = check_last_axis(value, 3, "GlobalTorque.value")
+        self.value = validated("GlobalTorque", value, [FINITE])
+
+    def __call__(self, t, state, args=None):
+        return _to_body(state, _like_omega(self.value, state))
+
+
+class Damping(AbstractTorque):
+    """Linear viscous damping ``T^B = −c ω^B``.
+
+    Attributes:
+        coefficient: ``c >= 0``, broadcast against ``ω`` ``(*batch, 3)``: a scalar (isotropic),
+            shape ``(3,)`` (one coefficient per body axis), ``(N, 1)`` (isotropic, one per body)
+            or ``(N, 3)``.
+    """
+
+    coefficient: Float[Array, "*batch"]
+
+    def __init__(self, coefficient: Float[ArrayLike, "*batch"]):
+        self.coefficient = validated("Damping", as_float(coefficient), [FINITE, NON_NEGATIVE])
+
+    def __call__(self, t, state, args=None):
+        c, omega = jnp.broadcast_arrays(self.coefficient, state.omega)
+        return -c * omega
+
+
+class ProportionalDamping(AbstractTorque):
+    """Damping proportional to the angular momentum, ``T^B = −γ I ω^B``.
+
+    Every component of ``L^B`` then decays at the same rate, and the motion is the free motion
+    at the reparametrised time ``s = (1 − e^{−γt})/γ`` with ``ω`` scaled by ``e^{−γt}``
+    (``spinax.exact.damped_motion``). The law needs the inertia, so it is evaluated through
+    ``RigidBody.torque_on`` (or ``.on(inertia, t, state, args)``), not called alone.
+
+    Attributes:
+        gamma: ``γ >= 0`` (1/s), shape ``(*batch,)``.
+    """
+
+    gamma: Float[Array, "*batch"]
+
+    def __init__(self, gamma: Float[ArrayLike, "*batch"]):
+        self.gamma = validated("ProportionalDamping", as_float(gamma), [FINITE, NON_NEGATIVE])
+
+    def __call__(self, t, state, args=None):
+        raise TypeError(
+            "ProportionalDamping needs the inertia: evaluate it through RigidBody.torque_on(t, "
+            "state, args) or ProportionalDamping.on(inertia, t, state, args)"
+        )
+
+    def on(self, inertia, t, state, args=None):
+        L = inertia.apply(state.omega)
+        gamma, L = jnp.broadcast_arrays(self.gamma[..., None], L)
+        return -gamma * L
+
+
+class Gravity(AbstractTorque):
+    """Gravity on a heavy top about a fixed pivot: ``T^B = r × (Rᵀ m g)``.
+
+    Attributes:
+        mass: ``m`` (kg), shape ``(*batch,)``.
+        offset: ``r``, the centre of mass relative to the pivot in body components (m),
+            shape ``(*batch, 3)``.
+        g: gravitational acceleration in the global frame (m/s²), shape ``(*batch, 3)``,
+            default ``(0, 0, −9.81)``.
+    """
+
+    mass: Float[Array, "*batch"]
+    offset: Float[Array, "*batch 3"]
+    g: Float[Array, "*batch 3"]
+
+    def __init__(
+        self,
+        mass: Float[ArrayLike, "*batch"],
+        offset: Float[ArrayLike, "*batch 3"],
+        g: Float[ArrayLike, "*batch 3"] = (0.0, 0.0, -9.81),
+    ):
+        self.mass = validated("Gravity", as_float(mass), [FINITE, NON_NEGATIVE])
+        self.offset = validated("Gravity", check_last_axis(offset, 3, "Gravity.offset"), [FINITE])
+        g = check_last_axis(g, 3, "Gravity.g").astype(self.offset.dtype)
+        self.g = validated("Gravity", g, [FINITE])
+
+    def __call__(self, t, state, args=None):
+        mass, g = jnp.broadcast_arrays(self.mass[..., None], self.g)
+        weight_body = _to_body(state, _like_omega(mass * g, state))
+        offset, weight_body = jnp.broadcast_arrays(self.offset, weight_body)
+        return _like_omega(cross(offset, weight_body), state)
+
+
+class TorqueFunction(AbstractTorque):
+    """Any user law ``fn(t, state, args) -> T^B`` (jit-able; may be an ``eqx.Module``).
+
+    Attributes:
+        fn: the callable; its array leaves (if it is a Module) are differentiable parameters.
+    """
+
+    fn: Callable[[Any, State, Any], Float[ArrayLike, "*batch 3"]]
+
+    def __call__(self, t, state, args=None):
+        return _like_omega(check_last_axis(self.fn(t, state, args), 3, "torque"), state)
