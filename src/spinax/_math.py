@@ -5,6 +5,7 @@ the "double where" of jaxlie, so that the untaken branch never sees a singular a
 """
 
 import jax.numpy as jnp
+from jax import lax
 from jaxtyping import Array, ArrayLike, Float
 
 
@@ -32,7 +33,9 @@ def sinc_half(theta_sq: Float[ArrayLike, "*batch"]) -> Float[Array, "*batch"]:
     )
 
 
-def cross(a: Float[ArrayLike, "*batch 3"], b: Float[ArrayLike, "*batch 3"]) -> Float[Array, "*batch 3"]:
+def cross(
+    a: Float[ArrayLike, "*batch 3"], b: Float[ArrayLike, "*batch 3"]
+) -> Float[Array, "*batch 3"]:
     """Cross product a × b over the last axis, broadcasting leading axes."""
     a, b = jnp.broadcast_arrays(jnp.asarray(a), jnp.asarray(b))
     a1, a2, a3 = a[..., 0], a[..., 1], a[..., 2]
@@ -53,3 +56,41 @@ def hat(v: Float[ArrayLike, "*batch 3"]) -> Float[Array, "*batch 3 3"]:
         ],
         axis=-2,
     )
+
+
+def rescale(
+    x: Float[ArrayLike, "*batch n"],
+) -> tuple[Float[Array, "*batch n"], Float[Array, "*batch 1"]]:
+    """Split ``x = s y`` with ``s`` a power of two near ``max_i |x_i|``, so ``½ ≤ max_i |y_i| < 1``.
+
+    Dividing by a power of two is exact, and ``y`` can be squared without overflow or underflow
+    (quaternions of size 1e±200 in float64, 1e±20 in float32). ``s`` is held constant under
+    differentiation: every caller computes a quantity that does not depend on the choice of
+    ``s``, so its derivative with respect to ``s`` is zero. ``s = 1`` where ``x = 0``.
+    """
+    x = jnp.asarray(x)
+    largest = lax.stop_gradient(jnp.max(jnp.abs(x), axis=-1, keepdims=True))
+    _, exponent = jnp.frexp(largest)
+    scale = jnp.ldexp(jnp.ones_like(largest), exponent)
+    return x / scale, scale
+
+
+def unit_and_norm(
+    x: Float[ArrayLike, "*batch n"],
+) -> tuple[Float[Array, "*batch n"], Float[Array, "*batch"], Float[Array, "*batch"]]:
+    """``(x / |x|, |x|, x == 0)`` over the last axis, without overflow or underflow.
+
+    The direction is 0 where ``x = 0`` (the caller decides what that means); values and
+    gradients stay finite there.
+    """
+    y, scale = rescale(x)
+    n = safe_norm(y)
+    zero = n == 0
+    unit = y / jnp.where(zero, 1, n)[..., None]
+    return unit, n * scale[..., 0], zero
+
+
+def det3(m: Float[ArrayLike, "*batch 3 3"]) -> Float[Array, "*batch"]:
+    """Determinant of 3 × 3 matrices as the triple product of their columns, ``a · (b × c)``."""
+    m = jnp.asarray(m)
+    return jnp.sum(m[..., :, 0] * cross(m[..., :, 1], m[..., :, 2]), axis=-1)

@@ -1,7 +1,23 @@
-"""Shape checks at trace time: a wrong shape is a ValueError that names the argument."""
+"""Input checks: shapes at trace time, values when they are concrete.
 
+Policy (shared by the whole algebra): a wrong shape is a ``ValueError`` at trace time that names
+the argument. A bad value (a zero quaternion, a matrix with determinant <= 0) is a ``ValueError``
+naming the problem and the batch indices when the values are concrete; under ``jit``, ``vmap``
+or ``grad`` (traced values) it gives NaN in the offending batch elements only.
+"""
+
+import jax
 import jax.numpy as jnp
-from jaxtyping import Array, ArrayLike
+import numpy as np
+from jaxtyping import Array, ArrayLike, Bool
+
+
+def as_inexact(x: ArrayLike) -> Array:
+    """``x`` as an array of floating (or complex) dtype: integers become the default float."""
+    x = jnp.asarray(x)
+    if not jnp.issubdtype(x.dtype, jnp.inexact):
+        x = x.astype(jnp.result_type(float))
+    return x
 
 
 def check_last_axis(x: ArrayLike, size: int, name: str) -> Array:
@@ -9,6 +25,44 @@ def check_last_axis(x: ArrayLike, size: int, name: str) -> Array:
     x = jnp.asarray(x)
     if x.ndim == 0 or x.shape[-1] != size:
         raise ValueError(f"{name} must have shape (..., {size}); got shape {x.shape}")
-    if not jnp.issubdtype(x.dtype, jnp.inexact):
-        x = x.astype(jnp.result_type(float))
-    return x
+    return as_inexact(x)
+
+
+def check_square(x: ArrayLike, size: int, name: str) -> Array:
+    """Return ``x`` as an inexact array; ``ValueError`` unless it is ``(..., size, size)``."""
+    x = jnp.asarray(x)
+    if x.ndim < 2 or x.shape[-2:] != (size, size):
+        raise ValueError(f"{name} must have shape (..., {size}, {size}); got shape {x.shape}")
+    return as_inexact(x)
+
+
+def broadcast_batch(*arrays_and_core: tuple[Array, int]) -> list[Array]:
+    """Broadcast the leading (batch) axes of arrays whose last ``core`` axes are not batch axes.
+
+    ``broadcast_batch((q, 1), (v, 1))`` gives ``q (*b, 4)`` and ``v (*b, 3)`` with one batch
+    shape ``b``; explicit, so it works with ``jax_numpy_rank_promotion="raise"``.
+    """
+    batch = jnp.broadcast_shapes(*(a.shape[: a.ndim - core] for a, core in arrays_and_core))
+    return [jnp.broadcast_to(a, batch + a.shape[a.ndim - core :]) for a, core in arrays_and_core]
+
+
+def reject(value: Array, bad: Bool[ArrayLike, "*batch"], problem: str) -> Array:
+    """NaN in the batch elements where ``bad``; a ``ValueError`` first if ``bad`` is concrete.
+
+    Args:
+        value: the result, ``(*batch, ...)``: leading axes are the batch axes of ``bad``.
+        bad: which batch elements got invalid input.
+        problem: what is wrong, e.g. ``"q is a zero quaternion"``.
+
+    Returns:
+        ``value`` with the bad elements replaced by NaN; the others unchanged, bit for bit.
+    """
+    bad = jnp.asarray(bad)
+    if not isinstance(bad, jax.core.Tracer):
+        where = np.argwhere(np.asarray(bad))
+        if where.size:
+            shown = ", ".join(str(tuple(int(i) for i in row)) for row in where[:5])
+            more = f" and {len(where) - 5} more" if len(where) > 5 else ""
+            raise ValueError(f"{problem} at batch index {shown}{more}")
+    bad = bad.reshape(bad.shape + (1,) * (value.ndim - bad.ndim))
+    return jnp.where(bad, jnp.nan, value)
