@@ -1,1 +1,18 @@
-"""Euler angles: all 12 axis sequences, intrinsic and extrinsic. Being written."""
+"""Euler angles: all 12 axis sequences, intrinsic (``"XYZ"``) and extrinsic (``"xyz"``).
+
+The lecture's ``"1-2-3"`` (or ``"123"``) is scipy's intrinsic ``"XYZ"``: ``R^GB = R_x(η) R_y(ξ)
+R_z(λ)``, and the lecture's frame transformation ``R^30 = R^32 R^21 R^10`` is ``R^GB`` transposed.
+Angles are in radians, ``(..., 3)`` in the order the sequence is written; every function
+broadcasts over leading axes, works in float32 and float64 and under ``jit``, ``vmap`` and
+``grad``. ``seq`` is a Python string resolved at trace time (pass it as a static argument to
+``jax.jit``); an unknown string is a ``ValueError`` naming it.
+"""
+
+from ._euler.conversions import from_matrix as from_matrix
+from ._euler.conversions import from_quaternion as from_quaternion
+from ._euler.conversions import to_matrix as to_matrix
+from ._euler.conversions import to_quaternion as to_quaternion
+from ._euler.rates import gimbal_lock as gimbal_lock
+from ._euler.rates import omega_to_rates as omega_to_rates
+from ._euler.rates import rates_to_omega as rates_to_omega
+from ._euler.sequences import SEQUENCES as SEQUENCES
