@@ -29,10 +29,7 @@ def _like_omega(value: Array, state: State) -> Float[Array, "*batch 3"]:
 
 def _to_body(state: State, v_global: Float[Array, "*batch 3"]) -> Float[Array, "*batch 3"]:
     """Global components to body components, ``v^B = Rᵀ v^G = q* [0, v^G] q``."""
-    # q* spelt out: quaternion.conjugate does not broadcast a (4,) sign vector over a batch
-    # under jax_numpy_rank_promotion="raise" (reported to its owner).
-    q_conj = jnp.concatenate([state.q[..., :1], -state.q[..., 1:]], axis=-1)
-    return quaternion.rotate(q_conj, v_global)
+    return quaternion.rotate(quaternion.conjugate(state.q), v_global)
 
 
 class AbstractTorque(eqx.Module):
