@@ -1,5 +1,16 @@
 """Rotation integrators as diffrax solvers on ``spinax.RigidBodyTerm``."""
 
 # --- geometric, symplectic and splitting solvers ---
+from ._base import AbstractRotationSolver as AbstractRotationSolver
+from ._cf4 import CommutatorFree4 as CommutatorFree4
+from ._crouch_grossman import CrouchGrossman3 as CrouchGrossman3
+from ._interpolation import SlerpInterpolation as SlerpInterpolation
+from ._lie_euler import LieEuler as LieEuler
+from ._no_squish import NoSquish as NoSquish
+from ._no_squish4 import NoSquish4 as NoSquish4
+from ._rk4 import RK4 as RK4
+from ._rkmk4 import RKMK4 as RKMK4
+from ._rkmk32 import RKMK32 as RKMK32
+from ._splitting import AbstractSplitting as AbstractSplitting
 
 # --- DEM schemes ---
