@@ -14,3 +14,14 @@ from ._rkmk32 import RKMK32 as RKMK32
 from ._splitting import AbstractSplitting as AbstractSplitting
 
 # --- DEM schemes ---
+from ._buss import Buss as Buss
+from ._direct_euler import DirectEuler as DirectEuler
+from ._fincham import Fincham as Fincham
+from ._fincham import FinchamYade as FinchamYade
+from ._johnson import Johnson as Johnson
+from ._omelyan import Omelyan as Omelyan
+from ._richardson import Richardson as Richardson
+from ._seelen import Seelen as Seelen
+from ._spiral import Spiral as Spiral
+from ._spiral import SpiralLeapfrog as SpiralLeapfrog
+from ._zhao_van_wachem import ZhaoVanWachem as ZhaoVanWachem

@@ -1,0 +1,85 @@
+"""Pieces shared by the DEM rotation schemes (the comparison set of del Valle et al. 2024).
+
+Frames follow DESIGN.md: ``ω`` and torques are body-frame unless a name says ``_global``.
+Several DEM codes store the global angular momentum ``L^G = R I ω^B`` instead of ``ω^B``; the
+conversions here are exact inverses of each other, so a scheme written in ``L^G`` can keep the
+user-facing state ``State(q, ω^B)`` without changing its arithmetic beyond round-off.
+
+Staggered (leapfrog) schemes keep their half-step variables in ``solver_state`` together with
+the offset between the half step and the current whole step, so a step of a different length
+than the previous one (``SaveAt(ts=...)`` clipping, ``StepTo``) still kicks over the right
+interval, ``(h_prev + h) / 2``.
+"""
+
+from collections.abc import Callable
+
+import jax
+import jax.numpy as jnp
+from jaxtyping import Array, ArrayLike, Float
+
+from .. import quaternion
+from ..models import AbstractInertia, euler_equations
+
+
+def to_body(
+    q: Float[ArrayLike, "*batch 4"], v_global: Float[ArrayLike, "*batch 3"]
+) -> Float[Array, "*batch 3"]:
+    """Global components to body components, ``v^B = Rᵀ v^G``."""
+    return quaternion.rotate(quaternion.conjugate(q), v_global)
+
+
+def momentum_global(
+    inertia: AbstractInertia, q: Float[ArrayLike, "*batch 4"], omega: Float[ArrayLike, "*batch 3"]
+) -> Float[Array, "*batch 3"]:
+    """Global angular momentum ``L^G = R I ω^B``."""
+    return quaternion.rotate(q, inertia.apply(omega))
+
+
+def omega_from_momentum(
+    inertia: AbstractInertia,
+    q: Float[ArrayLike, "*batch 4"],
+    momentum: Float[ArrayLike, "*batch 3"],
+) -> Float[Array, "*batch 3"]:
+    """Body-frame angular velocity ``ω^B = I⁻¹ Rᵀ L^G`` (the inverse of ``momentum_global``)."""
+    return inertia.solve(to_body(q, momentum))
+
+
+def ssprk3(
+    inertia: AbstractInertia,
+    omega: Float[Array, "*batch 3"],
+    torque: Float[Array, "*batch 3"],
+    h: Float[Array, ""],
+) -> Float[Array, "*batch 3"]:
+    """One step of Euler's equations with the torque frozen: the third-order strong-stability-
+    preserving Runge–Kutta method (Shu & Osher, J. Comput. Phys. 77, 439 (1988)) that SPIRAL
+    uses for ``ω`` (del Valle et al., Comput. Phys. Commun. 297, 109077 (2024)):
+    ``k1 = h f(ω)``, ``k2 = h f(ω + k1)``, ``k3 = h f(ω + (k1 + k2)/4)``,
+    ``ω ← ω + (k1 + k2 + 4 k3)/6`` with ``f(ω) = I⁻¹ (T − ω × I ω)``.
+    """
+    k1 = h * euler_equations(inertia, omega, torque)
+    k2 = h * euler_equations(inertia, omega + k1, torque)
+    k3 = h * euler_equations(inertia, omega + (k1 + k2) / 4, torque)
+    return omega + (k1 + k2 + 4 * k3) / 6
+
+
+def euler_quaternion_step(
+    q: Float[Array, "*batch 4"], omega: Float[Array, "*batch 3"], h: Float[Array, ""]
+) -> Float[Array, "*batch 4"]:
+    """``normalize(q + h · ½ q ⊗ [0, ω^B])``: the forward-Euler quaternion update of DEM codes."""
+    return quaternion.normalize(q + h * quaternion.kinematics(q, omega))
+
+
+def restart_if_jumped(made_jump, restart: Callable, carried):
+    """``restart()`` after a jump in the vector field (diffrax ``made_jump``), else ``carried``.
+
+    diffrax passes the Python constant ``False`` unless jumps are possible (``jump_ts``), so
+    the usual case costs nothing; otherwise the restart is a ``lax.cond``.
+    """
+    if made_jump is False:
+        return carried
+    return jax.lax.cond(made_jump, restart, lambda: carried)
+
+
+def as_offset(h: Float[Array, ""], like: Array) -> Float[Array, ""]:
+    """The half step ``h/2`` as a scalar of the state's dtype (kept in leapfrog solver states)."""
+    return jnp.asarray(h / 2, like.dtype)

@@ -1,0 +1,32 @@
+"""Direct Euler: the forward-Euler rotation update of DEM codes."""
+
+import diffrax as dfx
+
+from ..models import State, euler_equations
+from ._base import AbstractRotationSolver, BodyAccess, step_size
+from ._dem_common import euler_quaternion_step
+
+
+class DirectEuler(AbstractRotationSolver):
+    """Direct Euler (order 1), as compared by del Valle et al. (2024):
+
+    ``ω₁ = ω₀ + h I⁻¹ (T₀ − ω₀ × I ω₀)``, then ``q₁ = normalize(q₀ + h · ½ q₀ ⊗ [0, ω₁])``.
+
+    The quaternion update uses the *new* body-frame ω, as in del Valle et al.'s reference
+    implementation (the ``Direct_Euler_step`` of their notebook ``Rotational_Algorithms_Comparison``
+    in github.com/cdelv/AlgorithmsForRotationalMotion; the scheme of MFIX-DEM, BlazeDEM and EDEM's
+    default); the quaternion is renormalised every step, so ``|q| = 1`` to round-off by
+    projection, not by construction. One torque evaluation per step, at ``(t₀, q₀, ω₀)``: the
+    torque is frozen during the step. Compare ``LieEuler``, which uses the exact exponential.
+    """
+
+    def order(self, terms):
+        return 1
+
+    def step(self, terms, t0, t1, y0: State, args, solver_state, made_jump):
+        access = BodyAccess(terms)
+        h = step_size(terms, t0, t1, y0.omega)
+        torque = access.torque(t0, y0.q, y0.omega, args)
+        omega1 = y0.omega + h * euler_equations(access.body.inertia, y0.omega, torque)
+        y1 = State(euler_quaternion_step(y0.q, omega1, h), omega1)
+        return y1, None, dict(y0=y0, y1=y1), None, dfx.RESULTS.successful

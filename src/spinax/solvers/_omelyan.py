@@ -1,0 +1,79 @@
+"""Omelyan (1998): leapfrog on body-frame ω with an implicit gyroscopic term and a Cayley update."""
+
+import diffrax as dfx
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+
+from .. import quaternion
+from .._math import cross
+from ..models import State, euler_equations
+from ._base import AbstractRotationSolver, BodyAccess, step_size
+from ._dem_common import restart_if_jumped
+
+
+class Omelyan(AbstractRotationSolver):
+    """Omelyan's rigid-body leapfrog (I. P. Omelyan, Phys. Rev. E 58, 1169 (1998);
+    integrators.md §4.3; Yade's ``rotAlgorithm='Omelyan1998'``):
+
+    ``ω_{n+½} = ω_{n−½} + h I⁻¹ [T_n − ½ (ω_{n−½} × I ω_{n−½} + ω_{n+½} × I ω_{n+½})]``,
+
+    solved by ``iterations`` fixed-point sweeps started at ``ω_{n−½}`` (Yade's default 3: each
+    sweep gains one power of h, so three keep the local error O(h⁴)); for principal moments
+    the bracket is Omelyan's ``Γ_x = (I_y − I_z)(ω_y ω_z + ω'_y ω'_z)`` and cyclic. Then the
+    Cayley update, exactly norm preserving and trigonometry-free,
+
+    ``q_{n+1} = [(1 − a) q_n + (h/2) q_n ⊗ [0, ω_{n+½}]] / (1 + a)``, ``a = h² |ω_{n+½}|² / 16``,
+
+    a rotation about ``ω_{n+½}`` by ``4 arctan(h |ω_{n+½}| / 4)``. Second order, time-reversible,
+    bounded energy error for conservative torques.
+
+    The half-step ``ω_{n+½}`` lives in ``solver_state`` (with the offset ``h/2`` of the last
+    step, so unequal steps kick over ``(h_prev + h)/2``). The user sees synchronous values
+    ``(q_n, ω_n)`` with ``ω_{n+1} = ω_{n+½} + (h/2) I⁻¹ (T_n − ω_{n+½} × I ω_{n+½})``, a
+    second-order estimate that is also the ω the torque sees at the next step. Start: ``init``
+    takes the half step backwards as del Valle et al. (2024) do, ``ω_{−½} = ω₀ − (h/2) ω̇₀``.
+    One torque evaluation per step, at ``(t_n, q_n, ω_n)``, frozen over the kick.
+
+    Attributes:
+        iterations: fixed-point sweeps for ``ω_{n+½}`` (static; default 3).
+    """
+
+    iterations: int = eqx.field(static=True, default=3)
+
+    def order(self, terms):
+        return 2
+
+    def init(self, terms, t0, t1, y0: State, args):
+        return _omelyan_start(terms, t0, t1, y0, args)
+
+    def step(self, terms, t0, t1, y0: State, args, solver_state, made_jump):
+        access = BodyAccess(terms)
+        inertia = access.body.inertia
+        h = step_size(terms, t0, t1, y0.omega)
+        omega_old, offset = restart_if_jumped(
+            made_jump, lambda: _omelyan_start(terms, t0, t1, y0, args), solver_state
+        )
+        torque = access.torque(t0, y0.q, y0.omega, args)
+        kick = offset + h / 2
+        old_gyro = cross(omega_old, inertia.apply(omega_old))
+
+        def sweep(_, omega_new):
+            gyro = (old_gyro + cross(omega_new, inertia.apply(omega_new))) / 2
+            return omega_old + kick * inertia.solve(torque - gyro)
+
+        omega_half = jax.lax.fori_loop(0, self.iterations, sweep, omega_old)
+        a = (h * h / 16) * jnp.sum(omega_half * omega_half, axis=-1, keepdims=True)
+        q1 = ((1 - a) * y0.q + h * quaternion.kinematics(y0.q, omega_half)) / (1 + a)
+        omega1 = omega_half + (h / 2) * euler_equations(inertia, omega_half, torque)
+        y1 = State(q1, omega1)
+        state = (omega_half, jnp.asarray(h / 2, offset.dtype))
+        return y1, None, dict(y0=y0, y1=y1), state, dfx.RESULTS.successful
+
+
+def _omelyan_start(terms, t0, t1, y0: State, args):
+    """``(ω_{−½}, h/2)`` with ``ω_{−½} = ω₀ − (h/2) ω̇(t₀, q₀, ω₀)``."""
+    access = BodyAccess(terms)
+    h = step_size(terms, t0, t1, y0.omega)
+    torque = access.torque(t0, y0.q, y0.omega, args)
+    return y0.omega - (h / 2) * euler_equations(access.body.inertia, y0.omega, torque), h / 2

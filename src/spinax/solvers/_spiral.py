@@ -1,0 +1,84 @@
+"""SPIRAL (del Valle et al. 2024): synchronous and leapfrog forms."""
+
+import diffrax as dfx
+import jax.numpy as jnp
+
+from ..models import State, euler_equations
+from ._base import AbstractRotationSolver, BodyAccess, step_size
+from ._dem_common import restart_if_jumped, ssprk3
+from ._lie import translate
+
+
+class Spiral(AbstractRotationSolver):
+    """SPIRAL, synchronous form (del Valle, Angelidakis, Roy, Muñoz & Pöschel, Comput. Phys.
+    Commun. 297, 109077 (2024); as in JaxDEM's ``Spiral``; integrators.md §4.8):
+
+    ``q₁ = q₀ ⊗ Exp(h ω₀) ⊗ Exp(½ h² ω̇₀)`` with ``ω̇₀ = I⁻¹ (T₀ − ω₀ × I ω₀)``, and ``ω₁`` from
+    one SSPRK3 step of Euler's equations.
+
+    The torque is evaluated once, at ``(t₀, q₀, ω₀)``, and frozen during the step (also inside
+    the SSPRK3 stages). Hence the orders: ω is third order and q second order when the torque is
+    zero or constant in the body frame (the paper's claim and its benchmark), but with a torque
+    that depends on the orientation or time the scheme is **first order** and its energy drifts
+    (integrators.md §4.8). ``order()`` reports 1, the order for a general torque. Unit norm by
+    construction (products of exponentials); one torque evaluation per step.
+    """
+
+    def order(self, terms):
+        return 1
+
+    def step(self, terms, t0, t1, y0: State, args, solver_state, made_jump):
+        access = BodyAccess(terms)
+        inertia = access.body.inertia
+        h = step_size(terms, t0, t1, y0.omega)
+        torque = access.torque(t0, y0.q, y0.omega, args)
+        omega_dot = euler_equations(inertia, y0.omega, torque)
+        q1 = translate(translate(y0.q, h * y0.omega), (h * h / 2) * omega_dot)
+        y1 = State(q1, ssprk3(inertia, y0.omega, torque, h))
+        return y1, None, dict(y0=y0, y1=y1), None, dfx.RESULTS.successful
+
+
+class SpiralLeapfrog(AbstractRotationSolver):
+    """SPIRAL, leapfrog form (del Valle et al. 2024; Yade's ``rotAlgorithm='delValle2023'``):
+
+    ``ω_{n+½} = SSPRK3(ω_{n−½}; T_n, h)``, ``q_{n+1} = q_n ⊗ Exp(h ω_{n+½})``.
+
+    Time-reversible with bounded energy error for an orientation-dependent torque; q is
+    second order and the staggered ω third order for torque-free or constant-body-torque
+    problems, second order in general. The half-step ``ω_{n+½}`` lives in ``solver_state``
+    (with the offset ``h/2`` of the last step, so unequal steps kick over ``(h_prev + h)/2``).
+    The user sees synchronous values: ``y_n = (q_n, ω_n)`` with ``ω_{n+1} = SSPRK3(ω_{n+½};
+    T_n, h/2)`` (a second-order estimate; it is also the ω the torque sees at the next step).
+
+    Start: ``init`` takes the initial half step backwards, ``ω_{−½} = SSPRK3(ω₀; T₀, −h/2)``.
+    The torque is evaluated once per step, at ``(t_n, q_n, ω_n)``, and frozen over the kick.
+    Unit norm by construction.
+    """
+
+    def order(self, terms):
+        return 2
+
+    def init(self, terms, t0, t1, y0: State, args):
+        return _spiral_start(terms, t0, t1, y0, args)
+
+    def step(self, terms, t0, t1, y0: State, args, solver_state, made_jump):
+        access = BodyAccess(terms)
+        inertia = access.body.inertia
+        h = step_size(terms, t0, t1, y0.omega)
+        omega_half, offset = restart_if_jumped(
+            made_jump, lambda: _spiral_start(terms, t0, t1, y0, args), solver_state
+        )
+        torque = access.torque(t0, y0.q, y0.omega, args)
+        omega_half = ssprk3(inertia, omega_half, torque, offset + h / 2)
+        q1 = translate(y0.q, h * omega_half)
+        y1 = State(q1, ssprk3(inertia, omega_half, torque, h / 2))
+        state = (omega_half, jnp.asarray(h / 2, offset.dtype))
+        return y1, None, dict(y0=y0, y1=y1), state, dfx.RESULTS.successful
+
+
+def _spiral_start(terms, t0, t1, y0: State, args):
+    """``(ω_{−½}, h/2)``: SSPRK3 half a step backwards from ``ω₀`` with the initial torque."""
+    access = BodyAccess(terms)
+    h = step_size(terms, t0, t1, y0.omega)
+    torque = access.torque(t0, y0.q, y0.omega, args)
+    return ssprk3(access.body.inertia, y0.omega, torque, -h / 2), h / 2
