@@ -4,17 +4,19 @@ from typing import Any
 
 import diffrax as dfx
 import equinox as eqx
-import jax.numpy as jnp
+import jax.tree_util as jtu
 
-from ._math import safe_norm
 from .models import State
 
 
-def _project(state: State) -> State:
-    """``State(q / |q|, ω)``: the closest unit quaternion (a no-op where ``|q| = 0``)."""
-    norm = safe_norm(state.q)[..., None]
-    q = state.q / jnp.where(norm > 0, norm, 1)
-    return eqx.tree_at(lambda s: s.q, state, q)
+def _project(y):
+    """The nearest point on the state's manifold, via its ``projected()`` method."""
+    if not hasattr(y, "projected"):
+        raise ValueError(
+            "Renormalise needs a state with an orientation to project (spinax.State, or the "
+            f"rotation-matrix state of integrate(representation='matrix')); got {type(y)}"
+        )
+    return y.projected()
 
 
 class ProjectedInterpolation(dfx.AbstractLocalInterpolation):
@@ -33,12 +35,12 @@ class ProjectedInterpolation(dfx.AbstractLocalInterpolation):
     t1: Any
     inner: dfx.AbstractLocalInterpolation
 
-    def evaluate(self, t0, t1=None, left: bool = True) -> State:
+    def evaluate(self, t0, t1=None, left: bool = True):
         value = _project(self.inner.evaluate(t0, left=left))
         if t1 is None:
             return value
         later = _project(self.inner.evaluate(t1, left=left))
-        return State(later.q - value.q, later.omega - value.omega)
+        return jtu.tree_map(lambda a, b: a - b, later, value)
 
 
 class _Interpolation(eqx.Module):
@@ -51,7 +53,8 @@ class _Interpolation(eqx.Module):
 
 
 class Renormalise(dfx.AbstractAdaptiveSolver, dfx.AbstractWrappedSolver):
-    """Wrap ``solver`` so that ``q ← q / |q|`` after every step.
+    """Wrap ``solver`` so that ``q ← q / |q|`` after every step (``R`` ← nearest rotation for the
+    rotation-matrix representation of ``spinax.integrate``).
 
     The standard projection method for an invariant manifold (Hairer, Lubich & Wanner,
     *Geometric Numerical Integration*, 2006, §IV.4, Algorithm 4.2): the inner step is taken as
@@ -61,8 +64,8 @@ class Renormalise(dfx.AbstractAdaptiveSolver, dfx.AbstractWrappedSolver):
     size of the local error. Dense output (``SaveAt(ts=...)``, ``sol.evaluate``) projects the
     inner interpolation, so it also has ``|q| = 1``.
 
-    ``y`` must be a ``spinax.State``. ``isinstance`` checks (implicit, adaptive, ...) are
-    forwarded to ``solver``.
+    ``y`` must have a ``projected()`` method (``spinax.State`` does). ``isinstance`` checks
+    (implicit, adaptive, ...) are forwarded to ``solver``.
 
     Attributes:
         solver: the inner diffrax solver, e.g. ``diffrax.Tsit5()``.
@@ -111,4 +114,3 @@ class Renormalise(dfx.AbstractAdaptiveSolver, dfx.AbstractWrappedSolver):
 
     def func(self, terms, t0, y0: State, args) -> State:
         return self.solver.func(terms, t0, y0, args)
-

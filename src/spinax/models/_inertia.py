@@ -12,8 +12,8 @@ import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
 from .. import quaternion
-from .._shapes import check_last_axis
-from ._validation import FINITE, POSITIVE, TRIANGLE, as_float, slack, validated
+from .._shapes import as_inexact, check_last_axis
+from ._validation import FINITE, POSITIVE, TRIANGLE, slack, validated
 
 
 class AbstractInertia(eqx.Module):
@@ -71,7 +71,7 @@ class Sphere(AbstractDiagonalInertia):
     moment: Float[Array, "*batch"]
 
     def __init__(self, moment: Float[ArrayLike, "*batch"]):
-        self.moment = validated("Sphere", as_float(moment), [FINITE, POSITIVE])
+        self.moment = validated("Sphere", as_inexact(moment), [FINITE, POSITIVE])
 
     def diagonal(self) -> Float[Array, "*batch 3"]:
         return jnp.broadcast_to(self.moment[..., None], (*self.moment.shape, 3))
@@ -89,7 +89,7 @@ class SymmetricTop(AbstractDiagonalInertia):
     axial: Float[Array, "*batch"]
 
     def __init__(self, transverse: Float[ArrayLike, "*batch"], axial: Float[ArrayLike, "*batch"]):
-        transverse, axial = jnp.broadcast_arrays(as_float(transverse), as_float(axial))
+        transverse, axial = jnp.broadcast_arrays(as_inexact(transverse), as_inexact(axial))
         moments = jnp.stack([transverse, transverse, axial], axis=-1)
         validated("SymmetricTop", moments, [FINITE, POSITIVE, TRIANGLE])
         self.transverse = transverse
@@ -155,7 +155,7 @@ class InertiaTensor(AbstractInertia):
     physical: bool = eqx.field(static=True)
 
     def __init__(self, matrix: Float[ArrayLike, "*batch 3 3"], physical: bool = True):
-        matrix = as_float(matrix)
+        matrix = as_inexact(matrix)
         if matrix.ndim < 2 or matrix.shape[-2:] != (3, 3):
             raise ValueError(
                 f"InertiaTensor.matrix must have shape (..., 3, 3); got {matrix.shape}"

@@ -1,8 +1,10 @@
 """The state of a rigid body: orientation quaternion and body-frame angular velocity."""
 
 import equinox as eqx
+import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
+from .._math import safe_norm
 from .._shapes import check_last_axis
 
 
@@ -35,3 +37,12 @@ class State(eqx.Module):
     def batch_shape(self) -> tuple[int, ...]:
         """The leading (batch) axes shared by ``q`` and ``omega``."""
         return self.omega.shape[:-1]
+
+    def projected(self) -> "State":
+        """``State(q / |q|, ω)``: the nearest state with a unit quaternion.
+
+        A zero ``q`` (an invalid state) stays zero rather than becoming NaN, so that the
+        projection never spreads a bad body's values.
+        """
+        norm = safe_norm(self.q)[..., None]
+        return State(self.q / jnp.where(norm > 0, norm, 1), self.omega)

@@ -15,10 +15,10 @@ from jaxtyping import Array, ArrayLike, Float, Real
 
 from .. import quaternion
 from .._math import cross
-from .._shapes import check_last_axis
+from .._shapes import as_inexact, check_last_axis
 from ._inertia import AbstractInertia
 from ._state import State
-from ._validation import FINITE, NON_NEGATIVE, as_float, validated
+from ._validation import FINITE, NON_NEGATIVE, validated
 
 
 def _like_omega(value: Array, state: State) -> Float[Array, "*batch 3"]:
@@ -124,7 +124,7 @@ class Damping(AbstractTorque):
     coefficient: Float[Array, "*batch"]
 
     def __init__(self, coefficient: Float[ArrayLike, "*batch"]):
-        self.coefficient = validated("Damping", as_float(coefficient), [FINITE, NON_NEGATIVE])
+        self.coefficient = validated("Damping", as_inexact(coefficient), [FINITE, NON_NEGATIVE])
 
     def __call__(self, t, state, args=None):
         c, omega = jnp.broadcast_arrays(self.coefficient, state.omega)
@@ -146,7 +146,7 @@ class ProportionalDamping(AbstractTorque):
     gamma: Float[Array, "*batch"]
 
     def __init__(self, gamma: Float[ArrayLike, "*batch"]):
-        self.gamma = validated("ProportionalDamping", as_float(gamma), [FINITE, NON_NEGATIVE])
+        self.gamma = validated("ProportionalDamping", as_inexact(gamma), [FINITE, NON_NEGATIVE])
 
     def __call__(self, t, state, args=None):
         raise TypeError(
@@ -181,7 +181,7 @@ class Gravity(AbstractTorque):
         offset: Float[ArrayLike, "*batch 3"],
         g: Float[ArrayLike, "*batch 3"] = (0.0, 0.0, -9.81),
     ):
-        self.mass = validated("Gravity", as_float(mass), [FINITE, NON_NEGATIVE])
+        self.mass = validated("Gravity", as_inexact(mass), [FINITE, NON_NEGATIVE])
         self.offset = validated("Gravity", check_last_axis(offset, 3, "Gravity.offset"), [FINITE])
         g = check_last_axis(g, 3, "Gravity.g").astype(self.offset.dtype)
         self.g = validated("Gravity", g, [FINITE])

@@ -18,14 +18,6 @@ from jaxtyping import Array, ArrayLike
 Condition = tuple[str, Callable[..., ArrayLike]]
 
 
-def as_float(x: ArrayLike) -> Array:
-    """``x`` as an inexact JAX array (integers become the default float)."""
-    x = jnp.asarray(x)
-    if not jnp.issubdtype(x.dtype, jnp.inexact):
-        x = x.astype(jnp.result_type(float))
-    return x
-
-
 def validated(model: str, value: Array, conditions: list[Condition]) -> Array:
     """Return ``value`` after checking each ``(description, holds)`` condition on it.
 
