@@ -33,8 +33,10 @@ def step_size(terms, t0, t1, like: Array) -> Float[Array, ""]:
     return jnp.asarray(terms.contr(t0, t1)).astype(like.dtype)
 
 
-def omega_dot(terms, t: Real[Array, ""], q: Array, omega: Array, args: Any) -> Float[Array, "*batch 3"]:
-    """``ω̇^B`` at ``(t, q, ω)`` through the term's vector field (any term whose ``y`` is a State)."""
+def omega_dot(
+    terms, t: Real[Array, ""], q: Array, omega: Array, args: Any
+) -> Float[Array, "*batch 3"]:
+    """``ω̇^B`` at ``(t, q, ω)`` from the term's vector field (any term whose ``y`` is a State)."""
     return terms.vf(t, State(q, omega), args).omega
 
 
@@ -67,7 +69,7 @@ class BodyAccess:
     def torque(
         self, t: Real[Array, ""], q: Array, omega: Array, args: Any, body: RigidBody | None = None
     ) -> Float[Array, "*batch 3"]:
-        """Body-frame torque ``T^B`` at the solver's time ``t`` (on ``body``, default the term's)."""
+        """Body-frame torque ``T^B`` at solver time ``t`` on ``body`` (default: the term's)."""
         body = self.body if body is None else body
         return body.torque_on(self.time(t), State(q, omega), args)
 

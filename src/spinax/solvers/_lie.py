@@ -12,7 +12,9 @@ from .. import quaternion
 from .._math import cross
 
 
-def translate(q: Float[ArrayLike, "*batch 4"], sigma: Float[ArrayLike, "*batch 3"]) -> Float[Array, "*batch 4"]:
+def translate(
+    q: Float[ArrayLike, "*batch 4"], sigma: Float[ArrayLike, "*batch 3"]
+) -> Float[Array, "*batch 4"]:
     """Right translation ``q ⊗ Exp(σ)`` by the body-frame rotation vector ``σ``."""
     return quaternion.multiply(q, quaternion.from_rotvec(sigma))
 
@@ -31,7 +33,9 @@ def _dexpinv_coefficient(angle_sq: Float[Array, "*batch"]) -> Float[Array, "*bat
     return jnp.where(small, series, closed)
 
 
-def dexpinv(sigma: Float[ArrayLike, "*batch 3"], v: Float[ArrayLike, "*batch 3"]) -> Float[Array, "*batch 3"]:
+def dexpinv(
+    sigma: Float[ArrayLike, "*batch 3"], v: Float[ArrayLike, "*batch 3"]
+) -> Float[Array, "*batch 3"]:
     """Inverse derivative of Exp for the right action: if ``q(t) = q₀ ⊗ Exp(σ(t))`` moves with
     body-frame angular velocity ``ω`` then ``σ̇ = dexpinv(σ, ω)``.
 

@@ -13,7 +13,7 @@ from ._lie import dexpinv, translate
 
 def _weighted_sum(h, weights, ks, zero):
     """``h Σⱼ wⱼ kⱼ``, skipping zero weights (they cost a pass over the batch each)."""
-    return sum((h * float(w) * k for w, k in zip(weights, ks) if w != 0), zero)
+    return sum((h * float(w) * k for w, k in zip(weights, ks, strict=True) if w != 0), zero)
 
 
 def rkmk_step(
@@ -23,7 +23,7 @@ def rkmk_step(
 
     Stage ``i`` sits at ``(q₀ ⊗ Exp(σᵢ), ω₀ + δᵢ)`` with ``(σᵢ, δᵢ) = h Σⱼ aᵢⱼ kⱼ`` and
     ``kⱼ = (dexp⁻¹_{−σⱼ}(ωⱼ), ω̇ⱼ)``; the step is the same sum with the weights ``b``
-    (Munthe-Kaas, Appl. Numer. Math. 29, 115 (1999), Algorithm 1, transcribed to the right
+    (Munthe-Kaas, Appl. Numer. Math. 29, 115 (1999), transcribed to the right
     action). With the exact dexp⁻¹ of so(3) the method has the order of the tableau.
 
     The error is ``h Σⱼ eⱼ kⱼ`` (``e = tableau.b_error``), a tangent-space vector: the

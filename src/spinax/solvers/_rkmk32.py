@@ -22,8 +22,8 @@ class RKMK32(dfx.AbstractAdaptiveSolver, AbstractRotationSolver):
     (Munthe-Kaas 1999): both solutions share the stages, and with the exact dexp⁻¹ each has
     its tableau's order on the group. The error estimate is their difference in the Lie
     algebra, ``h Σ (bᵢ − b̂ᵢ) kᵢ``: rotation vector in slots 1-3 of the q leaf, ω gap in the
-    ω leaf. Four torque evaluations per step (the FSAL stage is not reused: its dexp⁻¹ term differs at the next
-    step's start). Advances with the third-order solution.
+    ω leaf. Four torque evaluations per step (the last stage is not reused as the next
+    first: its dexp⁻¹ differs there). Advances with the third-order solution.
     """
 
     def order(self, terms):

@@ -33,12 +33,16 @@ class AbstractSplitting(AbstractRotationSolver):
 
     @abc.abstractmethod
     def flow(
-        self, body: RigidBody, h: Float[Array, ""], q: Float[Array, "*batch 4"], omega: Float[Array, "*batch 3"]
+        self,
+        body: RigidBody,
+        h: Float[Array, ""],
+        q: Float[Array, "*batch 4"],
+        omega: Float[Array, "*batch 3"],
     ) -> tuple[Float[Array, "*batch 4"], Float[Array, "*batch 3"]]:
         """The rotor over the signed time ``h`` from ``(q, ω)``."""
 
     def kick_body(self, body: RigidBody) -> RigidBody:
-        """The body whose torque the kicks apply (all of it unless a subclass takes some exactly)."""
+        """The body whose torque the kicks apply (default: all of its torque)."""
         return body
 
     def init(self, terms, t0, t1, y0: State, args: Any) -> Float[Array, "*batch 3"]:
