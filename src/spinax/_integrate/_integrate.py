@@ -1,0 +1,201 @@
+"""``spinax.integrate``: one entry point for a body or a batch of bodies."""
+
+from typing import Any
+
+import diffrax as dfx
+import equinox as eqx
+import jax.numpy as jnp
+import jax.tree_util as jtu
+import optimistix as optx
+from jaxtyping import ArrayLike, Real
+
+from .._renormalise import Renormalise
+from ..models import RigidBody, State
+from ._exact_path import exact_method, exact_solution
+from ._norms import PerBodyRMSNorm
+from ._representations import (
+    AbstractRepresentation,
+    QuaternionRepresentation,
+    parse_representation,
+)
+
+_SAVE_T1 = dfx.SaveAt(t1=True)
+_ADJOINT = dfx.RecursiveCheckpointAdjoint()
+_NO_PROGRESS = dfx.NoProgressMeter()
+
+
+def integrate(
+    body: RigidBody,
+    state0: State,
+    t0: Real[ArrayLike, ""],
+    t1: Real[ArrayLike, ""],
+    dt0: Real[ArrayLike, ""] | None = None,
+    *,
+    solver: dfx.AbstractSolver | None = None,
+    saveat: dfx.SaveAt = _SAVE_T1,
+    stepsize_controller: dfx.AbstractStepSizeController | None = None,
+    adjoint: dfx.AbstractAdjoint = _ADJOINT,
+    max_steps: int | None = 4096,
+    progress_meter: dfx.AbstractProgressMeter = _NO_PROGRESS,
+    representation: str = "quaternion",
+    args: Any = None,
+    throw: bool = True,
+) -> dfx.Solution:
+    """Integrate the rotation of a rigid body, or of a batch of N bodies, from ``t0`` to ``t1``.
+
+    **Exact path.** With ``solver=None`` and a scene that has a closed form, nothing is stepped:
+    a torque-free body of any inertia (``NoTorque``; sphere, symmetric top or asymmetric body)
+    or damping ``T = −γ I ω`` (``ProportionalDamping``) is evaluated by ``spinax.exact`` at the
+    saved times, and ``sol.stats["method"]`` says so (``"exact free motion"``, ``"exact damped
+    motion"``; zero steps). ``dt0``, ``stepsize_controller``, ``adjoint`` and ``max_steps`` do
+    not apply there; gradients flow through the closed form. Pass any ``solver`` to step.
+
+    **Stepping.** Otherwise ``solver`` (default ``Renormalise(Tsit5())`` for quaternions,
+    ``Tsit5()`` for the other representations) runs through ``diffrax.diffeqsolve`` and
+    ``sol.stats["method"]`` names it. With ``stepsize_controller=None``: a given ``dt0`` means
+    fixed steps (``ConstantStepSize``), no ``dt0`` means ``PIDController(rtol=atol=1e-8)``
+    (``1e-5`` in float32).
+
+    **Batches.** A state with leading axes ``(N,)`` (any batch shape, shared by the body's
+    parameters by broadcasting) is stepped as one batched state in one compiled call: fixed-step
+    runs do no per-body work beyond the arithmetic, and ``vmap`` over ``diffeqsolve`` measured
+    slower (README). Adaptive runs share one step size; diffrax's RMS error norm is replaced by
+    ``PerBodyRMSNorm`` (the worst body's RMS) so every body meets the tolerance, and a NaN body
+    is ignored by the controller. Numeric inputs (inertia, torque parameters, ``t0``, ``t1``,
+    ``dt0``, ``SaveAt(ts)``) are traced, so new values do not recompile.
+
+    **Representations.** ``"quaternion"`` (default), ``"matrix"`` (``Ṙ = R [ω]×``; wrap the solver
+    in ``Renormalise`` to re-orthonormalise after each step) or ``"euler:SEQ"`` for any of the 24
+    sequences (``θ̇`` from ``spinax.euler.omega_to_rates``; fails by design at gimbal lock).
+    Whatever the representation, ``sol.ys`` holds ``State(q, ω)`` (converted when saving, so
+    ``SaveAt(fn=...)`` also receives a ``State``); dense output (``SaveAt(dense=True)``,
+    ``sol.evaluate``) of a non-quaternion run returns its raw ``MatrixState``/``EulerState``.
+
+    Args:
+        body: inertia and torque law (batched parameters have leading axis N).
+        state0: initial ``State(q, ω)``, ``q (*batch, 4)``, ``ω (*batch, 3)`` body frame.
+        t0, t1: start and end times (``t1 < t0`` integrates backwards).
+        dt0: initial (or fixed) step size.
+        solver, saveat, stepsize_controller, adjoint, max_steps, progress_meter, args, throw:
+            as in ``diffrax.diffeqsolve`` (``throw=False`` reports failures such as
+            ``max_steps`` through ``sol.result``).
+        representation: see above.
+
+    Returns:
+        A ``diffrax.Solution`` whose ``ys`` (by default only at ``t1``) are ``State``s with a
+        leading time axis, ``q (T, *batch, 4)``.
+    """
+    if not isinstance(body, RigidBody):
+        raise ValueError(f"body must be a spinax.RigidBody; got {type(body)}")
+    if not isinstance(state0, State):
+        raise ValueError(f"state0 must be a spinax.State; got {type(state0)}")
+    rep = parse_representation(representation)
+    dtype = state0.omega.dtype
+    t0 = jnp.asarray(t0, dtype=dtype)
+    t1 = jnp.asarray(t1, dtype=dtype)
+    if t0.ndim or t1.ndim:
+        raise ValueError(f"t0 and t1 must be scalars; got shapes {t0.shape} and {t1.shape}")
+    if dt0 is not None:
+        dt0 = jnp.asarray(dt0, dtype=dtype)
+
+    method = None
+    if solver is None and isinstance(rep, QuaternionRepresentation):
+        method = exact_method(body, saveat)
+    if method is not None:
+        return _exact(body, state0, t0, t1, saveat, args, method)
+
+    if solver is None:
+        solver = (
+            Renormalise(dfx.Tsit5()) if isinstance(rep, QuaternionRepresentation) else dfx.Tsit5()
+        )
+    if stepsize_controller is None:
+        if dt0 is None:
+            tol = 1e-8 if dtype == jnp.float64 else 1e-5
+            stepsize_controller = dfx.PIDController(rtol=tol, atol=tol)
+        else:
+            stepsize_controller = dfx.ConstantStepSize()
+    batch_ndim = len(state0.batch_shape)
+    if (
+        batch_ndim
+        and isinstance(stepsize_controller, dfx.PIDController)
+        and stepsize_controller.norm is optx.rms_norm
+    ):
+        stepsize_controller = eqx.tree_at(
+            lambda c: c.norm, stepsize_controller, PerBodyRMSNorm(batch_ndim)
+        )
+    return _step(
+        body,
+        state0,
+        t0,
+        t1,
+        dt0,
+        solver,
+        saveat,
+        stepsize_controller,
+        adjoint,
+        max_steps,
+        progress_meter,
+        rep,
+        args,
+        throw,
+    )
+
+
+@eqx.filter_jit
+def _exact(body, state0, t0, t1, saveat, args, method) -> dfx.Solution:
+    return exact_solution(body, state0, t0, t1, saveat, args, method)
+
+
+def _decoded(saveat: dfx.SaveAt, rep: AbstractRepresentation) -> dfx.SaveAt:
+    """``saveat`` whose ``fn`` (in every ``SubSaveAt``) sees the decoded ``State``."""
+
+    def wrap(sub: dfx.SubSaveAt) -> dfx.SubSaveAt:
+        fn = sub.fn
+        return eqx.tree_at(lambda s: s.fn, sub, lambda t, y, args: fn(t, rep.decode(y), args))
+
+    is_sub = lambda x: isinstance(x, dfx.SubSaveAt)
+    return eqx.tree_at(lambda s: s.subs, saveat, jtu.tree_map(wrap, saveat.subs, is_leaf=is_sub))
+
+
+@eqx.filter_jit
+def _step(
+    body,
+    state0,
+    t0,
+    t1,
+    dt0,
+    solver,
+    saveat,
+    stepsize_controller,
+    adjoint,
+    max_steps,
+    progress_meter,
+    rep,
+    args,
+    throw,
+) -> dfx.Solution:
+    if not isinstance(rep, QuaternionRepresentation):
+        saveat = _decoded(saveat, rep)
+    sol = dfx.diffeqsolve(
+        rep.term(body),
+        solver,
+        t0,
+        t1,
+        dt0,
+        rep.encode(state0),
+        args,
+        saveat=saveat,
+        stepsize_controller=stepsize_controller,
+        adjoint=adjoint,
+        max_steps=max_steps,
+        progress_meter=progress_meter,
+        throw=throw,
+    )
+    stats = {**sol.stats, "method": _solver_name(solver)}
+    return eqx.tree_at(lambda s: s.stats, sol, stats)
+
+
+def _solver_name(solver: dfx.AbstractSolver) -> str:
+    if isinstance(solver, Renormalise):
+        return f"Renormalise({_solver_name(solver.solver)})"
+    return type(solver).__name__
