@@ -1,1 +1,24 @@
-"""Identification of inertia and torques from observed motion. Being written."""
+"""Identification of inertia, torques and initial states from observed motion (layer 6).
+
+``fit`` moves the free parts of a ``Model`` (a parameterised inertia, a torque law, an initial
+state) to match ``Observations``; ``identifiability`` reports what the data determine.
+"""
+
+from ._data import Observations as Observations
+from ._fit import Diagnostics as Diagnostics
+from ._fit import FitResult as FitResult
+from ._fit import fit as fit
+from ._identifiability import Identifiability as Identifiability
+from ._identifiability import identifiability as identifiability
+from ._losses import Loss as Loss
+from ._losses import chordal_distance_squared as chordal_distance_squared
+from ._losses import geodesic_angle_squared as geodesic_angle_squared
+from ._losses import omega_residual as omega_residual
+from ._losses import orientation_residual as orientation_residual
+from ._model import Model as Model
+from ._model import Simulation as Simulation
+from ._model import predict as predict
+from ._parameterisation import AbstractInertiaParameterisation as AbstractInertiaParameterisation
+from ._parameterisation import PhysicalMoments as PhysicalMoments
+from ._parameterisation import PhysicalTensor as PhysicalTensor
+from ._parameterisation import PositiveMoments as PositiveMoments

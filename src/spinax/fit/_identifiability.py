@@ -1,0 +1,237 @@
+"""What the data determine: Fisher information, rank, scale degeneracy and standard errors.
+
+For residuals ``r(θ)`` (``Loss.residuals``, radians) of observations with Gaussian noise of
+``σ`` per component, the Fisher information about the free parameters ``θ`` is the
+Gauss-Newton matrix ``F = JᵀJ / σ²`` with ``J = ∂r/∂θ`` (``jax.jacfwd``), and the asymptotic
+covariance of the least-squares estimate is ``F⁻¹`` (e.g. Seber & Wild, *Nonlinear
+Regression*, Wiley 1989, §2.1). Standard errors of derived quantities ``g(θ)`` (moments, tensor
+entries, torques) follow by the delta method, ``G F⁻¹ Gᵀ`` with ``G = ∂g/∂θ``.
+
+Torque-free motion does not see the scale of the inertia: ``I → cI`` leaves
+``ω̇ = −I⁻¹(ω × Iω)`` unchanged, so ``J v = 0`` along the scale direction ``v = ∂θ/∂log c`` and
+``F`` is singular; only the ratios of the moments are identifiable. This is detected by the
+relative sensitivity ``|J v| / (|J|₂ |v|)`` (below ``scale_tolerance``). The convention then is
+that the trace ``tr I`` is held at its value (``fit`` sets it to the user's initial guess), and
+the covariance is that of the estimate constrained to ``aᵀ δθ = 0``, ``a = ∂ tr I/∂θ``: the
+top-left block of ``[[F, a], [aᵀ, 0]]⁻¹`` (= ``B (BᵀFB)⁻¹ Bᵀ`` for a basis ``B`` of ``a⊥``).
+"""
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jax.flatten_util import ravel_pytree
+from jaxtyping import Array, Bool, Float, Int
+
+from ..models import AbstractDiagonalInertia
+from ._data import Observations
+from ._losses import Loss, as_loss
+from ._model import Model, Simulation
+from ._parameterisation import AbstractInertiaParameterisation
+from ._residuals import over_bodies, residuals_and_jacobian
+
+_TENSOR_ENTRIES = ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))
+
+
+class Identifiability(eqx.Module):
+    """The identifiability report of a fit (arrays have a leading axis N for a batch).
+
+    Attributes:
+        names: names of the reported quantities (``I1``.. or ``I11``.., torque fields, ...).
+        values: the quantities at the parameters analysed, ``(*batch, k)``.
+        standard_errors: their standard errors, ``(*batch, k)``.
+        covariance: covariance of the free raw parameters, ``(*batch, p, p)``.
+        singular_values: of the residual Jacobian ``J`` (scaled by ``1/σ``), descending.
+        rank: numerical rank of ``J`` (singular values above ``rtol`` times the largest).
+        condition_number: ``s_max / s_min`` of ``J``.
+        scale_sensitivity: ``|J v| / (|J|₂ |v|)`` along the inertia-scale direction ``v``.
+        ratios_only: ``True`` where only the ratios of the inertia are identifiable; the
+            covariance is then the trace-constrained one.
+        trace: ``tr I`` at the analysed parameters (the scale convention when ``ratios_only``).
+        noise: the noise level ``σ`` used (given, or estimated from the residuals).
+        noise_estimated: ``True`` when ``σ`` was estimated as ``√(|r|² / (m − rank))``.
+    """
+
+    names: tuple[str, ...] = eqx.field(static=True)
+    values: Float[Array, "*batch k"]
+    standard_errors: Float[Array, "*batch k"]
+    covariance: Float[Array, "*batch p p"]
+    singular_values: Float[Array, "*batch p"]
+    rank: Int[Array, "*batch"]
+    condition_number: Float[Array, "*batch"]
+    scale_sensitivity: Float[Array, "*batch"]
+    ratios_only: Bool[Array, "*batch"]
+    trace: Float[Array, "*batch"]
+    noise: Float[Array, "*batch"]
+    noise_estimated: bool = eqx.field(static=True)
+
+    def summary(self, index: int | None = None) -> str:
+        """A human-readable report (of body ``index`` for a batch)."""
+        pick = (lambda x: np.asarray(x)) if index is None else (lambda x: np.asarray(x)[index])
+        values, errors = pick(self.values), pick(self.standard_errors)
+        p = pick(self.singular_values).shape[-1]
+        lines = [f"  {n:<16s} = {v: .8g} ± {e:.2g}" for n, v, e in zip(self.names, values, errors)]
+        lines.append(
+            f"  Fisher information: rank {int(pick(self.rank))} of {p}, "
+            f"condition number {float(pick(self.condition_number)):.3g}"
+        )
+        if bool(pick(self.ratios_only)):
+            lines.append(
+                "  only the ratios of the inertia are identifiable (the motion does not see its "
+                f"scale); convention: tr(I) held at {float(pick(self.trace)):.8g}"
+            )
+        how = "estimated from the residuals" if self.noise_estimated else "as stated"
+        lines.append(f"  standard errors for Gaussian noise σ = {float(pick(self.noise)):.3g} ({how})")
+        return "\n".join(lines)
+
+
+def _inertia_values(inertia) -> Array:
+    if isinstance(inertia, AbstractDiagonalInertia):
+        return inertia.diagonal()
+    tensor = inertia.tensor()
+    return jnp.stack([tensor[..., i, j] for i, j in _TENSOR_ENTRIES], axis=-1)
+
+
+def _inertia_names(inertia) -> list[str]:
+    if isinstance(inertia, AbstractDiagonalInertia):
+        return ["I1", "I2", "I3"]
+    return [f"I{i + 1}{j + 1}" for i, j in _TENSOR_ENTRIES]
+
+
+def _reported(model: Model):
+    """Quantities reported with standard errors: inertia, fitted torque fields, initial state."""
+    free = model.free()
+    parts = [_inertia_values(model.inertia)]
+    torque = eqx.filter(model.torque, free.torque)
+    parts += [leaf.reshape(-1) for leaf in jax.tree.leaves(torque)]
+    if model.fit_initial_omega:
+        parts.append(model.omega0)
+    if model.fit_initial_orientation:
+        parts.append(model.dq0)
+    return jnp.concatenate([jnp.reshape(p, -1) for p in parts])
+
+
+def _reported_names(model: Model) -> tuple[str, ...]:
+    names = _inertia_names(model.inertia)
+    free = model.free()
+    torque = eqx.filter(model.torque, free.torque)
+    for path, leaf in jax.tree_util.tree_flatten_with_path(torque)[0]:
+        field = "torque" + jax.tree_util.keystr(path)
+        names += [f"{field}[{i}]" for i in range(int(np.prod(leaf.shape)))]
+    if model.fit_initial_omega:
+        names += [f"omega0[{i}]" for i in range(3)]
+    if model.fit_initial_orientation:
+        names += [f"dq0[{i}]" for i in range(3)]
+    return tuple(names)
+
+
+def _analyse(theta, unravel, fixed, r, jac, data, noise, rtol, scale_tolerance, reference_trace):
+    """The report of one body from its residuals ``r`` and Jacobian ``J`` at flat ``θ``.
+
+    Returns the report and the flat parameters after the scale convention: with
+    ``reference_trace`` (a fit), a body whose inertia scale is unidentifiable is rescaled to
+    that trace. The residuals are invariant along the scale, so the Jacobian at the rescaled
+    parameters ``θ'`` is ``J ∂θ/∂θ'``, by the chain rule through the parameter map alone.
+    """
+    p = theta.shape[0]
+
+    def model_of(theta):
+        return eqx.combine(unravel(theta), fixed)
+
+    model = model_of(theta)
+    free = model.free()
+
+    def rescaled(theta, factor):
+        return ravel_pytree(eqx.filter(model_of(theta).with_inertia_scaled(factor), free))[0]
+
+    largest = jnp.linalg.norm(jac, ord=2)
+    if model.fit_inertia and isinstance(model.inertia, AbstractInertiaParameterisation):
+        one = jnp.ones((), theta.dtype)
+        _, direction = jax.jvp(lambda log_c: rescaled(theta, jnp.exp(log_c)), (0 * one,), (one,))
+        sensitivity = jnp.linalg.norm(jac @ direction) / (largest * jnp.linalg.norm(direction))
+        ratios_only = sensitivity < scale_tolerance
+        if reference_trace is not None:
+            factor = jnp.where(ratios_only, reference_trace / model.inertia.trace(), one)
+            new_theta = rescaled(theta, factor)
+            jac = jac @ jax.jacfwd(lambda th: rescaled(th, 1 / factor))(new_theta)
+            theta = new_theta
+            model = model_of(theta)
+        constraint = jax.grad(lambda th: model_of(th).inertia.trace())(theta)
+    else:
+        sensitivity = jnp.asarray(jnp.inf, theta.dtype)
+        ratios_only = jnp.asarray(False)
+        constraint = jnp.zeros_like(theta)
+
+    singular = jnp.linalg.svd(jac, compute_uv=False)
+    rank = jnp.sum(singular > rtol * singular[0])
+    count = jnp.sum(data.mask) * (r.shape[0] // data.mask.shape[-1])
+    if noise is None:
+        sigma = jnp.sqrt(jnp.sum(r * r) / jnp.maximum(count - rank, 1).astype(r.dtype))
+    else:
+        sigma = jnp.asarray(noise, theta.dtype)
+    fisher = jac.T @ jac / sigma**2
+    bordered = jnp.block(
+        [[fisher, constraint[:, None]], [constraint[None, :], jnp.zeros((1, 1), theta.dtype)]]
+    )
+    covariance = jnp.where(ratios_only, jnp.linalg.inv(bordered)[:p, :p], jnp.linalg.inv(fisher))
+    gradient = jax.jacfwd(lambda th: _reported(model_of(th)))(theta)
+    errors = jnp.sqrt(jnp.maximum(jnp.diagonal(gradient @ covariance @ gradient.T), 0))
+    report = dict(
+        values=_reported(model),
+        standard_errors=errors,
+        covariance=covariance,
+        singular_values=singular / sigma,
+        rank=rank,
+        condition_number=singular[0] / singular[-1],
+        scale_sensitivity=sensitivity,
+        ratios_only=ratios_only,
+        trace=model.inertia.trace(),
+        noise=sigma,
+    )
+    return theta, report
+
+
+@eqx.filter_jit
+def _identifiability(free, fixed, data, loss, simulation, noise, rtol, scale_tolerance, batched):
+    def one(free, fixed, data, loss, simulation):
+        theta, unravel = ravel_pytree(free)
+        r, jac = residuals_and_jacobian(unravel, fixed, data, loss, simulation)(theta)
+        return _analyse(theta, unravel, fixed, r, jac, data, noise, rtol, scale_tolerance, None)[1]
+
+    return over_bodies(one, batched)(free, fixed, data, loss, simulation)
+
+
+def identifiability(
+    model: Model,
+    data: Observations,
+    *,
+    loss: Loss | str = "chordal",
+    noise: float | None = None,
+    simulation: Simulation = Simulation(),
+    rtol: float = 1e-8,
+    scale_tolerance: float = 1e-8,
+) -> Identifiability:
+    """Fisher information of the free parameters at ``model`` and what it implies.
+
+    Args:
+        model: the model (usually fitted) at which ``J = ∂r/∂θ`` is evaluated.
+        data: the observations.
+        loss: the loss whose residuals define the likelihood.
+        noise: ``σ``, the standard deviation of each residual component (rad per axis for
+            orientations: the observed rotation is the true one times ``exp(ε)``,
+            ``ε ~ N(0, σ² 1₃)``); ``None`` estimates it from the residuals.
+        simulation: how predictions are integrated (forward mode is used for ``J``).
+        rtol: singular values of ``J`` below ``rtol`` times the largest count as zero.
+        scale_tolerance: relative sensitivity along the inertia scale below which only
+            ratios are reported as identifiable.
+    """
+    loss = as_loss(loss)
+    free, fixed = eqx.partition(model, model.free())
+    batched = model.batch_shape != ()
+    single = jax.tree.map(lambda x: x[0], model) if batched else model
+    out = _identifiability(
+        free, fixed, data, loss, simulation.forward(), noise, rtol, scale_tolerance, batched
+    )
+    return Identifiability(
+        names=_reported_names(single), noise_estimated=noise is None, **out
+    )

@@ -1,0 +1,148 @@
+"""Sign-invariant orientation losses, angular-velocity losses, and their residual vectors.
+
+The error rotation between a predicted ``q̂`` and an observed ``q`` is ``δ = q̂* ⊗ q`` (the body
+frame rotation taking the prediction onto the observation), ``δ = (w, v)`` with
+``w = ⟨q̂, q⟩``. ``q`` and ``−q`` give ``±δ``; every quantity below uses ``s·δ`` with
+``s = sign(w)`` (``+1`` at ``w = 0``), so it does not care about the sign of either quaternion.
+
+Each loss is the squared norm of a residual vector (so Gauss-Newton and Levenberg-Marquardt can
+use the residuals and the Fisher information is ``JᵀJ / σ²``):
+
+* chordal: ``r = 2 s v``, ``|r|² = 4 (1 − ⟨q̂, q⟩²) = 4 sin²(θ/2)``;
+* geodesic: ``r = θ n`` (the rotation vector of ``sδ``), ``|r|² = θ²``.
+
+Both are ``θ n + O(θ³)``: for small errors they are the body-frame rotation-vector error, in
+radians, which is what orientation noise of ``σ`` rad per axis perturbs.
+"""
+
+from typing import Literal
+
+import equinox as eqx
+import jax.numpy as jnp
+from jaxtyping import Array, ArrayLike, Float
+
+from .. import quaternion
+from .._math import safe_norm
+from .._shapes import check_last_axis
+
+ORIENTATION_LOSSES = ("chordal", "geodesic")
+
+
+def chordal_distance_squared(
+    q: Float[ArrayLike, "*batch 4"], q_hat: Float[ArrayLike, "*batch 4"]
+) -> Float[Array, "*batch"]:
+    """``1 − ⟨q, q̂⟩² = sin²(θ/2)`` for unit quaternions: smooth everywhere, 0 iff same rotation."""
+    q = check_last_axis(q, 4, "q")
+    q_hat = check_last_axis(q_hat, 4, "q_hat")
+    return 1 - jnp.sum(q * q_hat, axis=-1) ** 2
+
+
+def _signed_error(q, q_hat):
+    # q̂* spelt out: quaternion.conjugate does not broadcast its sign vector over a batch under
+    # jax_numpy_rank_promotion="raise".
+    q_hat_conj = jnp.concatenate([q_hat[..., :1], -q_hat[..., 1:]], axis=-1)
+    delta = quaternion.multiply(q_hat_conj, q)
+    sign = jnp.where(delta[..., :1] < 0, -1, 1).astype(delta.dtype)
+    return sign * delta
+
+
+def _atan_ratio(n, w):
+    """``atan2(n, w) / n`` for ``n >= 0``, ``w >= 0``, with the series ``(1 − x²/3 + x⁴/5)/w``,
+    ``x = n/w``, below ``n < 1e-4 w`` (next term ``x⁶/7 < 1e-24``): finite gradients at n = 0."""
+    small = n < 1e-4 * w
+    safe_n = jnp.where(small, 1, n)
+    x_sq = (n / jnp.where(small, w, 1)) ** 2
+    series = (1 - x_sq / 3 + x_sq**2 / 5) / jnp.where(small, w, 1)
+    return jnp.where(small, series, jnp.arctan2(safe_n, w) / safe_n)
+
+
+def orientation_residual(
+    q: Float[ArrayLike, "*batch 4"],
+    q_hat: Float[ArrayLike, "*batch 4"],
+    kind: Literal["chordal", "geodesic"] = "chordal",
+) -> Float[Array, "*batch 3"]:
+    """Residual vector of ``q`` (observed) against ``q̂`` (predicted), in radians, body frame.
+
+    Args:
+        q, q_hat: unit quaternions ``(*batch, 4)``; either sign.
+        kind: ``"chordal"`` (``r = 2 s vec(q̂* ⊗ q)``) or ``"geodesic"`` (``r = θ n``).
+
+    Returns:
+        ``r`` of shape ``(*batch, 3)``; ``|r|²`` is ``4(1 − ⟨q, q̂⟩²)`` or ``θ²``.
+    """
+    if kind not in ORIENTATION_LOSSES:
+        raise ValueError(f"orientation loss must be one of {ORIENTATION_LOSSES}; got {kind!r}")
+    delta = _signed_error(check_last_axis(q, 4, "q"), check_last_axis(q_hat, 4, "q_hat"))
+    w, v = delta[..., :1], delta[..., 1:]
+    if kind == "chordal":
+        return 2 * v
+    return 2 * _atan_ratio(safe_norm(v)[..., None], w) * v
+
+
+def geodesic_angle_squared(
+    q: Float[ArrayLike, "*batch 4"], q_hat: Float[ArrayLike, "*batch 4"]
+) -> Float[Array, "*batch"]:
+    """``θ²``, the squared angle of the rotation between ``q`` and ``q̂`` (``θ ∈ [0, π]``).
+
+    Gradients are finite (zero) at ``θ = 0``; at ``θ = π`` the distance has a cusp (both signs
+    of the axis are equally far).
+    """
+    r = orientation_residual(q, q_hat, "geodesic")
+    return jnp.sum(r * r, axis=-1)
+
+
+def omega_residual(
+    omega: Float[ArrayLike, "*batch 3"], omega_hat: Float[ArrayLike, "*batch 3"]
+) -> Float[Array, "*batch 3"]:
+    """``ω^B − ω̂^B`` (observed minus predicted body-frame angular velocity)."""
+    return check_last_axis(omega, 3, "omega") - check_last_axis(omega_hat, 3, "omega_hat")
+
+
+class Loss(eqx.Module):
+    """The fitting loss: a weighted mean of squared residuals over the observations.
+
+    ``loss = Σ_i m_i w_i (|r_q,i|² + λ |ω_i − ω̂_i|²) / Σ_i m_i w_i``, with ``m`` the mask,
+    ``w`` the per-observation weights (``Observations``, which zeroes them where masked) and ``λ = omega_weight`` (the ω term
+    only when ω is observed). For Gaussian noise of ``σ_q`` rad per axis on the orientation and
+    ``σ_ω`` on ω, ``λ = (σ_q / σ_ω)²`` makes this the negative log-likelihood up to constants.
+
+    Attributes:
+        orientation: ``"chordal"`` or ``"geodesic"`` (``orientation_residual``).
+        omega_weight: ``λ >= 0``.
+    """
+
+    orientation: str = eqx.field(static=True, default="chordal")
+    omega_weight: float = eqx.field(static=True, default=1.0)
+
+    def __check_init__(self):
+        if self.orientation not in ORIENTATION_LOSSES:
+            raise ValueError(
+                f"Loss.orientation must be one of {ORIENTATION_LOSSES}; got {self.orientation!r}"
+            )
+        if not self.omega_weight >= 0:
+            raise ValueError(f"Loss.omega_weight must be >= 0; got {self.omega_weight}")
+
+    def residuals(self, q_hat, omega_hat, data) -> Float[Array, "T k"]:
+        """Weighted, masked residuals ``√(m w) r`` per observation, ``(T, 3)`` or ``(T, 6)``."""
+        parts = [orientation_residual(data.q, q_hat, self.orientation)]
+        if data.omega is not None:
+            parts.append(jnp.sqrt(self.omega_weight) * omega_residual(data.omega, omega_hat))
+        r = jnp.concatenate(parts, axis=-1)
+        return jnp.sqrt(data.weights)[..., None] * r
+
+    def __call__(self, q_hat, omega_hat, data) -> Float[Array, ""]:
+        """The scalar loss of predictions ``q̂ (T, 4)``, ``ω̂ (T, 3)`` against ``data``."""
+        return self.reduce(self.residuals(q_hat, omega_hat, data), data)
+
+    def reduce(self, residuals, data) -> Float[Array, ""]:
+        """The scalar loss from the weighted residuals: ``Σ |r|² / Σ m w``."""
+        return jnp.sum(residuals * residuals) / jnp.sum(data.weights)
+
+
+def as_loss(loss) -> Loss:
+    """``Loss`` from a ``Loss`` or the name of an orientation loss."""
+    if isinstance(loss, Loss):
+        return loss
+    if isinstance(loss, str):
+        return Loss(orientation=loss)
+    raise ValueError(f"loss must be a spinax.fit.Loss or one of {ORIENTATION_LOSSES}; got {loss!r}")

@@ -1,0 +1,172 @@
+"""The fittable model: a parameterised inertia, a torque law and an initial state.
+
+Which parts move in a fit is stated by flags; everything else is held at its given value. The
+initial orientation is fitted as a rotation-vector correction ``δ`` of the guess,
+``q0 = q0_guess ⊗ exp(δ)`` (three parameters, no unit-norm gauge), and the initial angular
+velocity directly.
+"""
+
+from collections.abc import Callable
+from typing import Any
+
+import diffrax as dfx
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+from jaxtyping import Array, ArrayLike, Float, PyTree
+
+from .. import quaternion
+from .._shapes import check_last_axis
+from ..dynamics import RigidBodyTerm
+from ..models import AbstractInertia, AbstractTorque, NoTorque, RigidBody, State
+
+
+class Model(eqx.Module):
+    """What a fit moves: inertia, torque parameters, initial state (one body or a batch).
+
+    For a batch of N bodies every array (inertia parameters, torque values, ``q0``,
+    ``omega0``) has leading axis N: each body has its own parameters.
+
+    Attributes:
+        inertia: the inertia; a parameterisation (``PositiveMoments``, ``PhysicalMoments``,
+            ``PhysicalTensor``) when it is fitted, any inertia model otherwise.
+        torque: the torque law; its array fields are the torque parameters.
+        q0: the initial orientation guess ``q^GB`` at the first observation time, ``(*batch, 4)``.
+        omega0: the initial body-frame angular velocity ``(*batch, 3)``.
+        dq0: rotation-vector correction of ``q0`` (body frame, rad), ``(*batch, 3)``.
+        fit_inertia: fit the inertia parameters.
+        fit_torque: ``True`` fits every array field of the torque law; a function
+            ``torque -> array or tuple of arrays`` (as for ``eqx.tree_at``) fits only those,
+            e.g. ``lambda t: t.offset`` for a ``Gravity`` law.
+        fit_initial_orientation: fit ``dq0``.
+        fit_initial_omega: fit ``omega0``.
+    """
+
+    inertia: AbstractInertia
+    torque: AbstractTorque
+    q0: Float[Array, "*batch 4"]
+    omega0: Float[Array, "*batch 3"]
+    dq0: Float[Array, "*batch 3"]
+    fit_inertia: bool = eqx.field(static=True)
+    fit_torque: bool | Callable[[AbstractTorque], Any] = eqx.field(static=True)
+    fit_initial_orientation: bool = eqx.field(static=True)
+    fit_initial_omega: bool = eqx.field(static=True)
+
+    def __init__(
+        self,
+        inertia: AbstractInertia,
+        torque: AbstractTorque | None = None,
+        *,
+        q0: Float[ArrayLike, "*batch 4"],
+        omega0: Float[ArrayLike, "*batch 3"],
+        fit_inertia: bool = True,
+        fit_torque: bool | Callable[[AbstractTorque], Any] = False,
+        fit_initial_orientation: bool = False,
+        fit_initial_omega: bool = False,
+        dq0: Float[ArrayLike, "*batch 3"] | None = None,
+    ):
+        if not isinstance(inertia, AbstractInertia):
+            raise ValueError(f"Model.inertia must be an inertia model; got {type(inertia)}")
+        torque = NoTorque() if torque is None else torque
+        if not isinstance(torque, AbstractTorque):
+            raise ValueError(f"Model.torque must be a torque model; got {type(torque)}")
+        self.inertia = inertia
+        self.torque = torque
+        self.q0 = check_last_axis(q0, 4, "Model.q0")
+        self.omega0 = check_last_axis(omega0, 3, "Model.omega0")
+        if self.q0.shape[:-1] != self.omega0.shape[:-1]:
+            raise ValueError(
+                f"Model.q0 {self.q0.shape} and Model.omega0 {self.omega0.shape} must share "
+                "their batch shape"
+            )
+        self.dq0 = (
+            jnp.zeros_like(self.omega0) if dq0 is None else check_last_axis(dq0, 3, "Model.dq0")
+        )
+        self.fit_inertia = fit_inertia
+        self.fit_torque = fit_torque
+        self.fit_initial_orientation = fit_initial_orientation
+        self.fit_initial_omega = fit_initial_omega
+
+    @property
+    def batch_shape(self) -> tuple[int, ...]:
+        """``()`` for one body, ``(N,)`` for a batch."""
+        return self.omega0.shape[:-1]
+
+    def body(self) -> RigidBody:
+        """The rigid body with the current parameters."""
+        return RigidBody(self.inertia, self.torque)
+
+    def initial_state(self) -> State:
+        """``State(q0 ⊗ exp(δ), ω0)``."""
+        return State(quaternion.multiply(self.q0, quaternion.from_rotvec(self.dq0)), self.omega0)
+
+    def free(self) -> PyTree[bool]:
+        """A filter spec (a Model of booleans): ``True`` at every fitted array."""
+        flags = {
+            "inertia": self.fit_inertia,
+            "torque": self.fit_torque is True,
+            "dq0": self.fit_initial_orientation,
+            "omega0": self.fit_initial_omega,
+        }
+        spec = jax.tree_util.tree_map_with_path(
+            lambda path, x: flags.get(path[0].name, False) and eqx.is_inexact_array(x), self
+        )
+        if callable(self.fit_torque):
+            chosen = eqx.tree_at(
+                self.fit_torque, jax.tree.map(lambda _: False, self.torque), replace_fn=lambda _: True
+            )
+            spec = eqx.tree_at(lambda m: m.torque, spec, chosen)
+        return spec
+
+    def with_inertia_scaled(self, factor: Float[ArrayLike, "*batch"]) -> "Model":
+        """This model with ``I → factor · I`` (the inertia must be a parameterisation)."""
+        return eqx.tree_at(lambda m: m.inertia, self, self.inertia.scaled(factor))
+
+
+class Simulation(eqx.Module):
+    """How predictions are integrated: the arguments of ``diffrax.diffeqsolve``.
+
+    Attributes:
+        solver: a diffrax solver (default ``Dopri8``: 8th order, so that the discretisation
+            error stays far below the 1e-6 parameter accuracies asked of a fit).
+        stepsize_controller: default ``PIDController(rtol=1e-10, atol=1e-12)``; a
+            ``ConstantStepSize`` with ``dt0`` gives deterministic, cheaper gradients.
+        dt0: the (initial) step; ``None`` lets an adaptive controller choose.
+        adjoint: how gradients pass through the solve; ``ForwardMode`` (default) suits the few
+            parameters of an inertia fit and is what Jacobians (Gauss-Newton, Fisher) need.
+        max_steps: the solver's step budget.
+    """
+
+    solver: dfx.AbstractSolver = dfx.Dopri8()
+    stepsize_controller: dfx.AbstractStepSizeController = dfx.PIDController(
+        rtol=1e-10, atol=1e-12
+    )
+    dt0: float | None = None
+    adjoint: dfx.AbstractAdjoint = dfx.ForwardMode()
+    max_steps: int = eqx.field(static=True, default=16**3)
+
+    def forward(self) -> "Simulation":
+        """The same simulation with forward-mode differentiation (for Jacobians)."""
+        return eqx.tree_at(lambda s: s.adjoint, self, dfx.ForwardMode())
+
+
+def predict(model: Model, t: Float[ArrayLike, " T"], simulation: Simulation = Simulation()) -> State:
+    """The model's motion at times ``t`` (one body), starting from its initial state at ``t[0]``.
+
+    Returns:
+        ``State`` with ``q (T, 4)`` and ``omega (T, 3)``.
+    """
+    t = jnp.asarray(t)
+    solution = dfx.diffeqsolve(
+        RigidBodyTerm(model.body()),
+        simulation.solver,
+        t0=t[0],
+        t1=t[-1],
+        dt0=simulation.dt0,
+        y0=model.initial_state(),
+        saveat=dfx.SaveAt(ts=t),
+        stepsize_controller=simulation.stepsize_controller,
+        adjoint=simulation.adjoint,
+        max_steps=simulation.max_steps,
+    )
+    return solution.ys
