@@ -10,10 +10,10 @@ from jaxtyping import Array, ArrayLike, Float
 
 
 def safe_norm(x: Float[ArrayLike, "*batch n"]) -> Float[Array, "*batch"]:
-    """Euclidean norm over the last axis whose gradient is 0 (not NaN) at x = 0."""
+    """Euclidean norm over the last axis whose gradient is 0 (not NaN) at x = 0; NaN stays NaN."""
     x = jnp.asarray(x)
     sq = jnp.sum(x * x, axis=-1)
-    nonzero = sq > 0
+    nonzero = sq != 0
     return jnp.where(nonzero, jnp.sqrt(jnp.where(nonzero, sq, 1)), 0)
 
 

@@ -56,6 +56,9 @@ def reject(value: Array, bad: Bool[ArrayLike, "*batch"], problem: str) -> Array:
 
     Returns:
         ``value`` with the bad elements replaced by NaN; the others unchanged, bit for bit.
+        Public functions run their arithmetic in a jitted core that returns ``(value, bad)``
+        and call ``reject`` outside it, so that the check sees concrete values when the
+        caller's are concrete.
     """
     bad = jnp.asarray(bad)
     if not isinstance(bad, jax.core.Tracer):
@@ -64,5 +67,6 @@ def reject(value: Array, bad: Bool[ArrayLike, "*batch"], problem: str) -> Array:
             shown = ", ".join(str(tuple(int(i) for i in row)) for row in where[:5])
             more = f" and {len(where) - 5} more" if len(where) > 5 else ""
             raise ValueError(f"{problem} at batch index {shown}{more}")
+        return value
     bad = bad.reshape(bad.shape + (1,) * (value.ndim - bad.ndim))
     return jnp.where(bad, jnp.nan, value)

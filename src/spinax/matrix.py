@@ -10,6 +10,7 @@ the problem and the batch indices when the values are concrete; under ``jit``/``
 the offending batch elements become NaN and the others are unchanged.
 """
 
+import jax
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
@@ -22,6 +23,7 @@ from ._shapes import broadcast_batch, check_last_axis, check_square, reject
 _NEWTON_STEPS = 8
 
 
+@jax.jit
 def from_body_axes(
     e_x: Float[ArrayLike, "*batch 3"],
     e_y: Float[ArrayLike, "*batch 3"],
@@ -35,10 +37,13 @@ def from_body_axes(
     return jnp.stack(broadcast_batch(*((e, 1) for e in axes)), axis=-1)
 
 
+@jax.jit
 def orthonormality_error(R: Float[ArrayLike, "*batch 3 3"]) -> Float[Array, "*batch"]:
     """``‖RᵀR − I‖_F``: zero exactly for orthogonal matrices; gradient 0 (not NaN) there."""
     R = check_square(R, 3, "R")
-    gram = jnp.einsum("...ki,...kj->...ij", R, R) - jnp.eye(3, dtype=R.dtype)
+    gram = (
+        jnp.einsum("...ki,...kj->...ij", R, R) - jnp.eye(3, dtype=R.dtype)[(None,) * (R.ndim - 2)]
+    )
     return safe_norm(gram.reshape(*gram.shape[:-2], 9))
 
 
@@ -55,7 +60,13 @@ def orthonormalize(R: Float[ArrayLike, "*batch 3 3"]) -> Float[Array, "*batch 3 
     by a power of two near its largest entry (the polar factor does not depend on scale). A
     matrix with determinant <= 0 is an error (its polar factor is not a rotation).
     """
-    R = check_square(R, 3, "R")
+    return reject(
+        *_orthonormalize(check_square(R, 3, "R")), "R has determinant <= 0 (not a rotation)"
+    )
+
+
+@jax.jit
+def _orthonormalize(R: Array) -> tuple[Array, Array]:
     batch = R.shape[:-2]
     X = rescale(R.reshape(*batch, 9))[0].reshape(*batch, 3, 3)
     bad = det3(X) <= 0
@@ -67,7 +78,7 @@ def orthonormalize(R: Float[ArrayLike, "*batch 3 3"]) -> Float[Array, "*batch 3 
         gamma_sq = _frobenius(cofactor) / (jnp.abs(det) * _frobenius(X))
         gamma = jnp.sqrt(gamma_sq)
         X = 0.5 * (gamma * X + cofactor / (gamma * det))
-    return reject(X, bad, "R has determinant <= 0 (not a rotation)")
+    return X, bad
 
 
 def _frobenius(m: Array) -> Array:
@@ -75,6 +86,7 @@ def _frobenius(m: Array) -> Array:
     return jnp.sqrt(jnp.sum(m * m, axis=(-2, -1), keepdims=True))
 
 
+@jax.jit
 def kinematics(
     R: Float[ArrayLike, "*batch 3 3"], omega: Float[ArrayLike, "*batch 3"]
 ) -> Float[Array, "*batch 3 3"]:

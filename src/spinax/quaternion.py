@@ -17,6 +17,7 @@ given to a conversion (or a matrix with determinant <= 0 given to ``from_matrix`
 ``jit``/``vmap``/``grad`` the offending batch elements become NaN and the others are unchanged.
 """
 
+import functools
 import math
 
 import jax
@@ -29,6 +30,7 @@ from ._shapes import as_inexact, broadcast_batch, check_last_axis, check_square,
 _ZERO = "is a zero quaternion"
 
 
+@jax.jit
 def multiply(
     a: Float[ArrayLike, "*batch 4"], b: Float[ArrayLike, "*batch 4"]
 ) -> Float[Array, "*batch 4"]:
@@ -46,34 +48,44 @@ def multiply(
     return jnp.concatenate([scalar, vector], axis=-1)
 
 
+@jax.jit
 def conjugate(q: Float[ArrayLike, "*batch 4"]) -> Float[Array, "*batch 4"]:
     """``q* = (q0, −q1, −q2, −q3)``: the inverse rotation of a unit quaternion."""
     q = check_last_axis(q, 4, "q")
     return jnp.concatenate([q[..., :1], -q[..., 1:]], axis=-1)
 
 
+@jax.jit
 def norm(q: Float[ArrayLike, "*batch 4"]) -> Float[Array, "*batch"]:
     """``|q| = (q0² + q1² + q2² + q3²)^½``, without overflow or underflow; gradient 0 at q = 0."""
     q = check_last_axis(q, 4, "q")
     return unit_and_norm(q)[1]
 
 
-def _unit(q: Array, name: str) -> Array:
-    """``q / |q|``, rejecting zero quaternions (see the module's error policy)."""
+# Each function that can reject a value is a jitted core returning ``(value, bad)`` and a
+# wrapper that calls ``reject`` outside the core, so the check sees concrete values.
+
+
+@jax.jit
+def _normalize(q: Array) -> tuple[Array, Array]:
     unit, _, zero = unit_and_norm(q)
-    return reject(unit, zero, f"{name} {_ZERO}")
+    return unit, zero
 
 
 def normalize(q: Float[ArrayLike, "*batch 4"]) -> Float[Array, "*batch 4"]:
     """``q / |q|``: the unit quaternion of the same rotation. A zero ``q`` is an error."""
-    return _unit(check_last_axis(q, 4, "q"), "q")
+    return reject(*_normalize(check_last_axis(q, 4, "q")), f"q {_ZERO}")
 
 
 def inverse(q: Float[ArrayLike, "*batch 4"]) -> Float[Array, "*batch 4"]:
     """``q⁻¹ = q* / |q|²`` (so ``q ⊗ q⁻¹ = 1`` for any nonzero ``q``). A zero ``q`` is an error."""
-    q = check_last_axis(q, 4, "q")
+    return reject(*_inverse(check_last_axis(q, 4, "q")), f"q {_ZERO}")
+
+
+@jax.jit
+def _inverse(q: Array) -> tuple[Array, Array]:
     unit, n, zero = unit_and_norm(q)
-    return reject(conjugate(unit) / jnp.where(zero, 1, n)[..., None], zero, f"q {_ZERO}")
+    return conjugate(unit) / jnp.where(zero, 1, n)[..., None], zero
 
 
 def identity(shape: tuple[int, ...] = (), dtype=None) -> Float[Array, "*shape 4"]:
@@ -82,6 +94,7 @@ def identity(shape: tuple[int, ...] = (), dtype=None) -> Float[Array, "*shape 4"
     return jnp.broadcast_to(one, (*shape, 4))
 
 
+@functools.partial(jax.jit, static_argnames=("shape", "dtype"))
 def random(key: PRNGKeyArray, shape: tuple[int, ...] = (), dtype=None) -> Float[Array, "*shape 4"]:
     """Unit quaternions uniformly distributed on SO(3) (Haar measure).
 
@@ -103,6 +116,7 @@ def random(key: PRNGKeyArray, shape: tuple[int, ...] = (), dtype=None) -> Float[
     )
 
 
+@jax.jit
 def rotate(
     q: Float[ArrayLike, "*batch 4"], v: Float[ArrayLike, "*batch 3"]
 ) -> Float[Array, "*batch 3"]:
@@ -119,6 +133,7 @@ def rotate(
     return v + q0 * t + cross(u, t)
 
 
+@jax.jit
 def canonicalize(q: Float[ArrayLike, "*batch 4"]) -> Float[Array, "*batch 4"]:
     """The sign of ``±q`` whose first nonzero component is positive (so ``q0 >= 0``).
 
@@ -138,12 +153,15 @@ def from_axis_angle(
 
     ``axis`` need not be unit (it is normalised); a zero axis is an error.
     """
-    axis = check_last_axis(axis, 3, "axis")
-    angle = as_inexact(angle)
+    q, zero = _from_axis_angle(check_last_axis(axis, 3, "axis"), as_inexact(angle))
+    return reject(q, zero, "axis is a zero vector")
+
+
+@jax.jit
+def _from_axis_angle(axis: Array, angle: Array) -> tuple[Array, Array]:
     unit, _, zero = unit_and_norm(axis)
     unit, half, zero = broadcast_batch((unit, 1), (angle[..., None] / 2, 1), (zero, 0))
-    q = jnp.concatenate([jnp.cos(half), jnp.sin(half) * unit], axis=-1)
-    return reject(q, zero, "axis is a zero vector")
+    return jnp.concatenate([jnp.cos(half), jnp.sin(half) * unit], axis=-1), zero
 
 
 def to_axis_angle(
@@ -154,13 +172,20 @@ def to_axis_angle(
     ``θ = 2 atan2(|vec q|, |q0|)`` (accurate near 0 and near π). At ``θ = 0`` the axis is
     undefined and returned as ``(1, 0, 0)``. A zero ``q`` is an error.
     """
-    q = check_last_axis(q, 4, "q")
-    q = canonicalize(_unit(q, "q"))
-    axis, sin_half, zero = unit_and_norm(q[..., 1:])
-    axis = jnp.where(zero[..., None], jnp.array([1, 0, 0], dtype=q.dtype), axis)
-    return axis, 2 * jnp.atan2(sin_half, q[..., 0])
+    axis, angle, zero = _to_axis_angle(check_last_axis(q, 4, "q"))
+    return reject(axis, zero, f"q {_ZERO}"), reject(angle, zero, f"q {_ZERO}")
 
 
+@jax.jit
+def _to_axis_angle(q: Array) -> tuple[Array, Array, Array]:
+    q, zero = _normalize(q)
+    q = canonicalize(q)
+    axis, sin_half, no_axis = unit_and_norm(q[..., 1:])
+    axis = jnp.where(no_axis[..., None], jnp.array([1, 0, 0], dtype=q.dtype), axis)
+    return axis, 2 * jnp.atan2(sin_half, q[..., 0]), zero
+
+
+@jax.jit
 def from_rotvec(r: Float[ArrayLike, "*batch 3"]) -> Float[Array, "*batch 4"]:
     """Exponential map: rotation vector ``r = θ n`` to ``(cos θ/2, n sin θ/2)``.
 
@@ -172,6 +197,7 @@ def from_rotvec(r: Float[ArrayLike, "*batch 3"]) -> Float[Array, "*batch 4"]:
     return jnp.concatenate([jnp.cos(theta / 2), sinc_half(theta_sq) * r], axis=-1)
 
 
+@jax.jit
 def _log(q: Array) -> Array:
     """Logarithm map of a *unit* quaternion: ``θ n`` with ``θ ∈ [0, π]`` (shortest rotation).
 
@@ -197,7 +223,8 @@ def to_rotvec(q: Float[ArrayLike, "*batch 4"]) -> Float[Array, "*batch 3"]:
     The inverse of ``from_rotvec`` for ``|r| < π`` (at exactly π the sign follows
     ``canonicalize``). Finite gradients at the identity. A zero ``q`` is an error.
     """
-    return _log(_unit(check_last_axis(q, 4, "q"), "q"))
+    unit, zero = _normalize(check_last_axis(q, 4, "q"))
+    return reject(_log(unit), zero, f"q {_ZERO}")
 
 
 def to_matrix(q: Float[ArrayLike, "*batch 4"]) -> Float[Array, "*batch 3 3"]:
@@ -206,14 +233,19 @@ def to_matrix(q: Float[ArrayLike, "*batch 4"]) -> Float[Array, "*batch 3 3"]:
     ``q`` is normalised first, so ``R`` is orthonormal for any nonzero scale of ``q``; a zero
     ``q`` is an error.
     """
-    q = _unit(check_last_axis(q, 4, "q"), "q")
+    return reject(*_to_matrix(check_last_axis(q, 4, "q")), f"q {_ZERO}")
+
+
+@jax.jit
+def _to_matrix(q: Array) -> tuple[Array, Array]:
+    q, zero = _normalize(q)
     w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
     rows = [
         [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
         [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
         [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
     ]
-    return jnp.stack([jnp.stack(row, axis=-1) for row in rows], axis=-2)
+    return jnp.stack([jnp.stack(row, axis=-1) for row in rows], axis=-2), zero
 
 
 def from_matrix(R: Float[ArrayLike, "*batch 3 3"]) -> Float[Array, "*batch 4"]:
@@ -233,7 +265,12 @@ def from_matrix(R: Float[ArrayLike, "*batch 3 3"]) -> Float[Array, "*batch 4"]:
     slightly above 3, near 180°) give a unit quaternion to round-off. The sign follows
     ``canonicalize``. A matrix with determinant <= 0 is an error.
     """
-    R = check_square(R, 3, "R")
+    q, bad = _from_matrix(check_square(R, 3, "R"))
+    return reject(q, bad, "R has determinant <= 0 (not a rotation)")
+
+
+@jax.jit
+def _from_matrix(R: Array) -> tuple[Array, Array]:
     r = [[R[..., i, j] for j in range(3)] for i in range(3)]
     trace = r[0][0] + r[1][1] + r[2][2]
     k = [
@@ -245,29 +282,29 @@ def from_matrix(R: Float[ArrayLike, "*batch 3 3"]) -> Float[Array, "*batch 4"]:
     k = jnp.stack([jnp.stack(row, axis=-1) for row in k], axis=-2)
     diagonal = jnp.diagonal(k, axis1=-2, axis2=-1)
     choice = jax.nn.one_hot(jnp.argmax(diagonal, axis=-1), 4, dtype=R.dtype)
-    q = canonicalize(unit_and_norm(jnp.sum(choice[..., None] * k, axis=-2))[0])
-    return reject(q, det3(R) <= 0, "R has determinant <= 0 (not a rotation)")
+    return canonicalize(unit_and_norm(jnp.sum(choice[..., None] * k, axis=-2))[0]), det3(R) <= 0
 
 
+@jax.jit
 def from_xyzw(q: Float[ArrayLike, "*batch 4"]) -> Float[Array, "*batch 4"]:
     """Scalar-last ``(x, y, z, w)`` (scipy, ROS, Eigen storage) to scalar-first ``(w, x, y, z)``."""
     q = check_last_axis(q, 4, "q")
     return jnp.concatenate([q[..., 3:], q[..., :3]], axis=-1)
 
 
+@jax.jit
 def to_xyzw(q: Float[ArrayLike, "*batch 4"]) -> Float[Array, "*batch 4"]:
     """Scalar-first ``(w, x, y, z)`` to scalar-last ``(x, y, z, w)`` (scipy, ROS)."""
     q = check_last_axis(q, 4, "q")
     return jnp.concatenate([q[..., 1:], q[..., :1]], axis=-1)
 
 
-def _units(q0: Array, q1: Array) -> tuple[Array, Array]:
-    """Both quaternions normalised and broadcast, zeros in either rejected in both."""
-    u0, _, zero0 = unit_and_norm(q0)
-    u1, _, zero1 = unit_and_norm(q1)
+def _units(q0: Array, q1: Array) -> tuple[Array, Array, Array]:
+    """Both quaternions normalised and broadcast, and where either is zero."""
+    u0, zero0 = _normalize(q0)
+    u1, zero1 = _normalize(q1)
     u0, u1, zero0, zero1 = broadcast_batch((u0, 1), (u1, 1), (zero0, 0), (zero1, 0))
-    u0 = reject(u0, zero0 | zero1, f"q0 or q1 {_ZERO}")
-    return u0, reject(u1, zero0 | zero1, f"q0 or q1 {_ZERO}")
+    return u0, u1, zero0 | zero1
 
 
 def slerp(
@@ -284,11 +321,15 @@ def slerp(
     """
     q0 = check_last_axis(q0, 4, "q0")
     q1 = check_last_axis(q1, 4, "q1")
-    t = as_inexact(t)
-    u0, u1 = _units(q0, q1)
+    return reject(*_slerp(q0, q1, as_inexact(t)), f"q0 or q1 {_ZERO}")
+
+
+@jax.jit
+def _slerp(q0: Array, q1: Array, t: Array) -> tuple[Array, Array]:
+    u0, u1, zero = _units(q0, q1)
     r = _log(multiply(conjugate(u0), u1))
-    u0, r, t = broadcast_batch((u0, 1), (r, 1), (t[..., None], 1))
-    return multiply(u0, from_rotvec(t * r))
+    u0, r, t, zero = broadcast_batch((u0, 1), (r, 1), (t[..., None], 1), (zero, 0))
+    return multiply(u0, from_rotvec(t * r)), zero
 
 
 def angle_between(
@@ -302,15 +343,22 @@ def angle_between(
     """
     q0 = check_last_axis(q0, 4, "q0")
     q1 = check_last_axis(q1, 4, "q1")
-    u0, u1 = _units(q0, q1)
+    return reject(*_angle_between(q0, q1), f"q0 or q1 {_ZERO}")
+
+
+@jax.jit
+def _angle_between(q0: Array, q1: Array) -> tuple[Array, Array]:
+    u0, u1, zero = _units(q0, q1)
     d = multiply(conjugate(u0), u1)
-    return 2 * jnp.atan2(safe_norm(d[..., 1:]), jnp.abs(d[..., 0]))
+    return 2 * jnp.atan2(safe_norm(d[..., 1:]), jnp.abs(d[..., 0])), zero
 
 
+@jax.jit
 def kinematics(
     q: Float[ArrayLike, "*batch 4"], omega: Float[ArrayLike, "*batch 3"]
 ) -> Float[Array, "*batch 4"]:
     """Quaternion rate ``q̇ = ½ q ⊗ [0, ω^B]`` for the body-frame angular velocity ``ω^B``."""
+    q = check_last_axis(q, 4, "q")
     omega = check_last_axis(omega, 3, "omega")
     pure = jnp.concatenate([jnp.zeros_like(omega[..., :1]), omega], axis=-1)
     return 0.5 * multiply(q, pure)
