@@ -1,5 +1,6 @@
 """spinax: batched, accurate, differentiable rigid-body rotation in JAX."""
 
+from . import analysis as analysis
 from . import euler as euler
 from . import exact as exact
 from . import io as io

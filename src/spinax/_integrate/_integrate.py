@@ -1,6 +1,6 @@
 """``spinax.integrate``: one entry point for a body or a batch of bodies."""
 
-from typing import Any
+from typing import Any, get_origin
 
 import diffrax as dfx
 import equinox as eqx
@@ -10,6 +10,7 @@ import optimistix as optx
 from jaxtyping import ArrayLike, Real
 
 from .._renormalise import Renormalise
+from ..dynamics import imex_terms
 from ..models import RigidBody, State
 from ._exact_path import exact_method, exact_solution
 from ._norms import PerBodyRMSNorm
@@ -177,7 +178,7 @@ def _step(
     if not isinstance(rep, QuaternionRepresentation):
         saveat = _decoded(saveat, rep)
     sol = dfx.diffeqsolve(
-        rep.term(body),
+        _terms(solver, body, rep),
         solver,
         t0,
         t1,
@@ -193,6 +194,16 @@ def _step(
     )
     stats = {**sol.stats, "method": _solver_name(solver)}
     return eqx.tree_at(lambda s: s.stats, sol, stats)
+
+
+def _terms(solver: dfx.AbstractSolver, body: RigidBody, rep: AbstractRepresentation):
+    """The term for ``solver``: an IMEX solver (term structure ``MultiTerm``) gets the split
+    of ``spinax.dynamics.imex_terms``, every other solver the representation's term."""
+    if get_origin(solver.term_structure) is not dfx.MultiTerm:
+        return rep.term(body)
+    if not isinstance(rep, QuaternionRepresentation):
+        raise ValueError("IMEX solvers (KenCarp) need representation='quaternion'")
+    return imex_terms(body)
 
 
 def _solver_name(solver: dfx.AbstractSolver) -> str:
