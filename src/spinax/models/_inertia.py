@@ -184,9 +184,11 @@ class InertiaTensor(AbstractInertia):
 
     def solve(self, L: Float[ArrayLike, "*batch 3"]) -> Float[Array, "*batch 3"]:
         """``I⁻¹ L`` by an unrolled 3×3 Cholesky factorisation ``I = C Cᵀ`` and two triangular
-        solves: elementwise over the batch, so it vectorises, and differentiable."""
+        solves: elementwise over the batch, so it vectorises, and differentiable (Golub & Van
+        Loan, *Matrix Computations*, 4th ed., Algorithm 4.2.1)."""
         L = check_last_axis(L, 3, "L")
-        a = self.matrix
+        # Symmetrised, so the gradient with respect to the matrix is symmetric too.
+        a = 0.5 * (self.matrix + jnp.swapaxes(self.matrix, -1, -2))
         c11 = jnp.sqrt(a[..., 0, 0])
         c21 = a[..., 1, 0] / c11
         c31 = a[..., 2, 0] / c11
