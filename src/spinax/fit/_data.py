@@ -59,9 +59,7 @@ class Observations(eqx.Module):
     ):
         q = np.asarray(q, dtype=np.result_type(np.asarray(q).dtype, np.float32))
         if q.ndim not in (2, 3) or q.shape[-1] != 4:
-            raise ValueError(
-                f"Observations.q must have shape (T, 4) or (N, T, 4); got {q.shape}"
-            )
+            raise ValueError(f"Observations.q must have shape (T, 4) or (N, T, 4); got {q.shape}")
         batch, length = q.shape[:-2], q.shape[-2]
         if length < 2:
             raise ValueError(f"Observations need at least 2 times; got {length}")
@@ -83,7 +81,9 @@ class Observations(eqx.Module):
         mask = np.ones((*batch, length), bool) if mask is None else matched(mask, "mask")
         if mask.dtype != bool:
             raise ValueError(f"Observations.mask must be boolean; got dtype {mask.dtype}")
-        weights = np.ones((*batch, length), dtype) if weights is None else matched(weights, "weights")
+        weights = (
+            np.ones((*batch, length), dtype) if weights is None else matched(weights, "weights")
+        )
         weights = weights.astype(dtype)
         if omega is not None:
             omega = matched(np.asarray(omega, dtype), "omega", (3,))
@@ -112,7 +112,8 @@ class Observations(eqx.Module):
         if np.any(np.sum(np.where(mask, weights, 0), axis=-1) <= 0):
             raise ValueError("Observations: a body has no unmasked observation with weight > 0")
 
-        norm = np.linalg.norm(np.where(mask[..., None], q, 1), axis=-1)
+        identity = np.array([1, 0, 0, 0], dtype)
+        norm = np.linalg.norm(np.where(mask[..., None], q, identity), axis=-1)
         off_unit = np.abs(norm - 1) > unit_tolerance
         if np.any(off_unit):
             raise ValueError(
@@ -120,7 +121,6 @@ class Observations(eqx.Module):
                 f"{norm[tuple(np.argwhere(off_unit)[0])]:.6g}, tolerance {unit_tolerance}); "
                 "normalise the data or raise unit_tolerance"
             )
-        identity = np.array([1, 0, 0, 0], dtype)
         self.q = jnp.asarray(np.where(mask[..., None], q / norm[..., None], identity))
         if omega is None:
             self.omega = None

@@ -4,7 +4,8 @@ Two stages, both for one body or for a batch of bodies (each its own parameters)
 program: an optax optimiser for ``steps`` steps (global progress from a poor guess), then a
 Levenberg-Marquardt polish of the residuals (``_levenberg_marquardt``), which converges
 quadratically on the near-zero residuals of good data and reaches the 1e-6 accuracies a
-first-order optimiser cannot; its Jacobian at the optimum gives the Fisher information. When the data determine only the ratios of the inertia
+first-order optimiser cannot; its Jacobian at the optimum gives the Fisher information. When the
+data determine only the ratios of the inertia
 (torque-free motion), the fitted inertia is rescaled so that its trace equals the initial
 guess's (``_identifiability``), which leaves every prediction unchanged.
 """
@@ -21,9 +22,9 @@ from jaxtyping import Array, Bool, Float, Int
 
 from ._data import Observations
 from ._identifiability import Identifiability, _analyse, _reported_names
+from ._levenberg_marquardt import levenberg_marquardt
 from ._losses import Loss, as_loss
 from ._model import Model, Simulation
-from ._levenberg_marquardt import levenberg_marquardt
 from ._residuals import loss_and_gradient, over_bodies, residuals_and_jacobian
 
 DEFAULT_OPTIMIZER = optax.adam(1e-2)
@@ -57,7 +58,7 @@ class FitResult(eqx.Module):
     """
 
     model: Model
-    loss_history: Float[Array, "steps *batch"]
+    loss_history: Float[Array, "steps ..."]
     diagnostics: Diagnostics
 
 

@@ -70,7 +70,8 @@ class Identifiability(eqx.Module):
         pick = (lambda x: np.asarray(x)) if index is None else (lambda x: np.asarray(x)[index])
         values, errors = pick(self.values), pick(self.standard_errors)
         p = pick(self.singular_values).shape[-1]
-        lines = [f"  {n:<16s} = {v: .8g} ± {e:.2g}" for n, v, e in zip(self.names, values, errors)]
+        rows = zip(self.names, values, errors, strict=True)
+        lines = [f"  {n:<16s} = {v: .8g} ± {e:.2g}" for n, v, e in rows]
         lines.append(
             f"  Fisher information: rank {int(pick(self.rank))} of {p}, "
             f"condition number {float(pick(self.condition_number)):.3g}"
@@ -81,7 +82,9 @@ class Identifiability(eqx.Module):
                 f"scale); convention: tr(I) held at {float(pick(self.trace)):.8g}"
             )
         how = "estimated from the residuals" if self.noise_estimated else "as stated"
-        lines.append(f"  standard errors for Gaussian noise σ = {float(pick(self.noise)):.3g} ({how})")
+        lines.append(
+            f"  standard errors for Gaussian noise σ = {float(pick(self.noise)):.3g} ({how})"
+        )
         return "\n".join(lines)
 
 
@@ -207,7 +210,7 @@ def identifiability(
     *,
     loss: Loss | str = "chordal",
     noise: float | None = None,
-    simulation: Simulation = Simulation(),
+    simulation: Simulation | None = None,
     rtol: float = 1e-8,
     scale_tolerance: float = 1e-8,
 ) -> Identifiability:
@@ -220,18 +223,18 @@ def identifiability(
         noise: ``σ``, the standard deviation of each residual component (rad per axis for
             orientations: the observed rotation is the true one times ``exp(ε)``,
             ``ε ~ N(0, σ² 1₃)``); ``None`` estimates it from the residuals.
-        simulation: how predictions are integrated (forward mode is used for ``J``).
+        simulation: how predictions are integrated (default ``Simulation()``; forward mode
+            is used for ``J``).
         rtol: singular values of ``J`` below ``rtol`` times the largest count as zero.
         scale_tolerance: relative sensitivity along the inertia scale below which only
             ratios are reported as identifiable.
     """
     loss = as_loss(loss)
+    simulation = Simulation() if simulation is None else simulation
     free, fixed = eqx.partition(model, model.free())
     batched = model.batch_shape != ()
     single = jax.tree.map(lambda x: x[0], model) if batched else model
     out = _identifiability(
         free, fixed, data, loss, simulation.forward(), noise, rtol, scale_tolerance, batched
     )
-    return Identifiability(
-        names=_reported_names(single), noise_estimated=noise is None, **out
-    )
+    return Identifiability(names=_reported_names(single), noise_estimated=noise is None, **out)

@@ -38,10 +38,7 @@ def chordal_distance_squared(
 
 
 def _signed_error(q, q_hat):
-    # q̂* spelt out: quaternion.conjugate does not broadcast its sign vector over a batch under
-    # jax_numpy_rank_promotion="raise".
-    q_hat_conj = jnp.concatenate([q_hat[..., :1], -q_hat[..., 1:]], axis=-1)
-    delta = quaternion.multiply(q_hat_conj, q)
+    delta = quaternion.multiply(quaternion.conjugate(q_hat), q)
     sign = jnp.where(delta[..., :1] < 0, -1, 1).astype(delta.dtype)
     return sign * delta
 
@@ -102,9 +99,10 @@ class Loss(eqx.Module):
     """The fitting loss: a weighted mean of squared residuals over the observations.
 
     ``loss = Σ_i m_i w_i (|r_q,i|² + λ |ω_i − ω̂_i|²) / Σ_i m_i w_i``, with ``m`` the mask,
-    ``w`` the per-observation weights (``Observations``, which zeroes them where masked) and ``λ = omega_weight`` (the ω term
-    only when ω is observed). For Gaussian noise of ``σ_q`` rad per axis on the orientation and
-    ``σ_ω`` on ω, ``λ = (σ_q / σ_ω)²`` makes this the negative log-likelihood up to constants.
+    ``w`` the per-observation weights (``Observations`` zeroes them where masked) and
+    ``λ = omega_weight`` (the ω term only when ω is observed). For Gaussian noise of ``σ_q``
+    rad per axis on the orientation and ``σ_ω`` on ω, ``λ = (σ_q / σ_ω)²`` makes this the
+    negative log-likelihood up to constants.
 
     Attributes:
         orientation: ``"chordal"`` or ``"geodesic"`` (``orientation_residual``).

@@ -16,8 +16,8 @@ import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float, PyTree
 
 from .. import quaternion
+from .._integrate import integrate
 from .._shapes import check_last_axis
-from ..dynamics import RigidBodyTerm
 from ..models import AbstractInertia, AbstractTorque, NoTorque, RigidBody, State
 
 
@@ -113,7 +113,9 @@ class Model(eqx.Module):
         )
         if callable(self.fit_torque):
             chosen = eqx.tree_at(
-                self.fit_torque, jax.tree.map(lambda _: False, self.torque), replace_fn=lambda _: True
+                self.fit_torque,
+                jax.tree.map(lambda _: False, self.torque),
+                replace_fn=lambda _: True,
             )
             spec = eqx.tree_at(lambda m: m.torque, spec, chosen)
         return spec
@@ -138,9 +140,7 @@ class Simulation(eqx.Module):
     """
 
     solver: dfx.AbstractSolver = dfx.Dopri8()
-    stepsize_controller: dfx.AbstractStepSizeController = dfx.PIDController(
-        rtol=1e-10, atol=1e-12
-    )
+    stepsize_controller: dfx.AbstractStepSizeController = dfx.PIDController(rtol=1e-10, atol=1e-12)
     dt0: float | None = None
     adjoint: dfx.AbstractAdjoint = dfx.ForwardMode()
     max_steps: int = eqx.field(static=True, default=16**3)
@@ -150,23 +150,29 @@ class Simulation(eqx.Module):
         return eqx.tree_at(lambda s: s.adjoint, self, dfx.ForwardMode())
 
 
-def predict(model: Model, t: Float[ArrayLike, " T"], simulation: Simulation = Simulation()) -> State:
+def predict(model: Model, t: Float[ArrayLike, " T"], simulation: Simulation | None = None) -> State:
     """The model's motion at times ``t`` (one body), starting from its initial state at ``t[0]``.
+
+    Integrated by ``spinax.integrate`` with ``simulation`` (default ``Simulation()``); a failed
+    solve (e.g. ``max_steps``) gives NaN rather than an error, so one bad body of a batch never
+    stops the others.
 
     Returns:
         ``State`` with ``q (T, 4)`` and ``omega (T, 3)``.
     """
+    simulation = Simulation() if simulation is None else simulation
     t = jnp.asarray(t)
-    solution = dfx.diffeqsolve(
-        RigidBodyTerm(model.body()),
-        simulation.solver,
-        t0=t[0],
-        t1=t[-1],
-        dt0=simulation.dt0,
-        y0=model.initial_state(),
+    solution = integrate(
+        model.body(),
+        model.initial_state(),
+        t[0],
+        t[-1],
+        simulation.dt0,
+        solver=simulation.solver,
         saveat=dfx.SaveAt(ts=t),
         stepsize_controller=simulation.stepsize_controller,
         adjoint=simulation.adjoint,
         max_steps=simulation.max_steps,
+        throw=False,
     )
     return solution.ys

@@ -43,7 +43,18 @@ def _as_tensor(guess) -> Array:
     if guess.ndim >= 2 and guess.shape[-2:] == (3, 3):
         return guess
     moments = check_last_axis(guess, 3, "inertia guess")
-    return moments[..., None] * jnp.eye(3, dtype=moments.dtype)
+    return moments[..., None] * _eye_like(moments[..., None])
+
+
+def _eye_like(x: Array) -> Array:
+    """The 3×3 identity broadcast to ``x.shape[:-2] + (3, 3)`` (explicit: no rank promotion)."""
+    return jnp.broadcast_to(jnp.eye(3, dtype=x.dtype), (*x.shape[:-2], 3, 3))
+
+
+def _log_factor(factor: ArrayLike, like: Array) -> Array:
+    """``log(factor)`` per body, shaped ``(*batch, 1)`` to broadcast against ``(*batch, 3)``."""
+    log = jnp.log(jnp.asarray(factor, like.dtype))
+    return jnp.broadcast_to(log[..., None], (*like.shape[:-1], 1))
 
 
 def _as_moments(guess, name: str) -> Array:
@@ -99,7 +110,7 @@ class PositiveMoments(AbstractDiagonalInertia, AbstractInertiaParameterisation):
         return jnp.exp(self.log_moments)
 
     def scaled(self, factor: Float[ArrayLike, "*batch"]) -> "PositiveMoments":
-        return PositiveMoments(self.log_moments + jnp.log(jnp.asarray(factor))[..., None])
+        return PositiveMoments(self.log_moments + _log_factor(factor, self.log_moments))
 
     def to_inertia(self) -> PrincipalMoments:
         return PrincipalMoments(self.diagonal(), physical=False)
@@ -133,9 +144,7 @@ class PhysicalMoments(AbstractDiagonalInertia, AbstractInertiaParameterisation):
         """
         moments = _as_moments(guess, "PhysicalMoments")
         second = 0.5 * jnp.sum(moments, axis=-1, keepdims=True) - moments
-        _require_positive(
-            second, "PhysicalMoments", "strict triangle inequalities I_i + I_j > I_k"
-        )
+        _require_positive(second, "PhysicalMoments", "strict triangle inequalities I_i + I_j > I_k")
         return cls(jnp.log(second))
 
     def second_moments(self) -> Float[Array, "*batch 3"]:
@@ -147,11 +156,18 @@ class PhysicalMoments(AbstractDiagonalInertia, AbstractInertiaParameterisation):
         return jnp.sum(s, axis=-1, keepdims=True) - s
 
     def scaled(self, factor: Float[ArrayLike, "*batch"]) -> "PhysicalMoments":
-        shift = jnp.log(jnp.asarray(factor))[..., None]
-        return PhysicalMoments(self.log_second_moments + shift)
+        return PhysicalMoments(
+            self.log_second_moments + _log_factor(factor, self.log_second_moments)
+        )
 
     def to_inertia(self) -> PrincipalMoments:
         return PrincipalMoments(self.diagonal())
+
+
+def _broadcast(tensor: Array, v: Array) -> tuple[Array, Array]:
+    """A tensor ``(*a, 3, 3)`` and vectors ``(*b, 3)`` broadcast to a common batch shape."""
+    shape = jnp.broadcast_shapes(tensor.shape[:-2], v.shape[:-1])
+    return jnp.broadcast_to(tensor, (*shape, 3, 3)), jnp.broadcast_to(v, (*shape, 3))
 
 
 _ROWS, _COLS = (1, 2, 2), (0, 0, 1)  # strictly lower entries l21, l31, l32
@@ -173,7 +189,9 @@ class PhysicalTensor(AbstractInertiaParameterisation):
     log_diagonal: Float[Array, "*batch 3"]
     lower: Float[Array, "*batch 3"]
 
-    def __init__(self, log_diagonal: Float[ArrayLike, "*batch 3"], lower: Float[ArrayLike, "*batch 3"]):
+    def __init__(
+        self, log_diagonal: Float[ArrayLike, "*batch 3"], lower: Float[ArrayLike, "*batch 3"]
+    ):
         self.log_diagonal = check_last_axis(log_diagonal, 3, "PhysicalTensor.log_diagonal")
         self.lower = check_last_axis(lower, 3, "PhysicalTensor.lower")
 
@@ -187,8 +205,8 @@ class PhysicalTensor(AbstractInertiaParameterisation):
             ValueError: if ``Σ`` is not positive definite (triangle inequality violated or met).
         """
         tensor = _as_tensor(guess)
-        eye = jnp.eye(3, dtype=tensor.dtype)
-        sigma = 0.5 * jnp.trace(tensor, axis1=-2, axis2=-1)[..., None, None] * eye - tensor
+        half_trace = 0.5 * jnp.trace(tensor, axis1=-2, axis2=-1)[..., None, None]
+        sigma = half_trace * _eye_like(tensor) - tensor
         factor = jnp.linalg.cholesky(sigma)
         _require_positive(
             jnp.diagonal(factor, axis1=-2, axis2=-1),
@@ -217,17 +235,16 @@ class PhysicalTensor(AbstractInertiaParameterisation):
     def tensor(self) -> Float[Array, "*batch 3 3"]:
         sigma = self.second_moment()
         trace = jnp.trace(sigma, axis1=-2, axis2=-1)
-        return trace[..., None, None] * jnp.eye(3, dtype=sigma.dtype) - sigma
+        return trace[..., None, None] * _eye_like(sigma) - sigma
 
     def apply(self, omega: Float[ArrayLike, "*batch 3"]) -> Float[Array, "*batch 3"]:
-        omega = check_last_axis(omega, 3, "omega")
-        return jnp.sum(self.tensor() * omega[..., None, :], axis=-1)
+        tensor, omega = _broadcast(self.tensor(), check_last_axis(omega, 3, "omega"))
+        return jnp.sum(tensor * omega[..., None, :], axis=-1)
 
     def solve(self, L: Float[ArrayLike, "*batch 3"]) -> Float[Array, "*batch 3"]:
         """``I⁻¹ L = adj(I) L / det(I)``; the rows of ``adj(I)`` of a symmetric ``I`` with
         columns ``c1, c2, c3`` are ``c2 × c3``, ``c3 × c1``, ``c1 × c2``. ``det I > 0`` always."""
-        L = check_last_axis(L, 3, "L")
-        tensor = self.tensor()
+        tensor, L = _broadcast(self.tensor(), check_last_axis(L, 3, "L"))
         c1, c2, c3 = tensor[..., :, 0], tensor[..., :, 1], tensor[..., :, 2]
         a1, a2, a3 = cross(c2, c3), cross(c3, c1), cross(c1, c2)
         det = jnp.sum(c1 * a1, axis=-1)
@@ -245,10 +262,9 @@ class PhysicalTensor(AbstractInertiaParameterisation):
         return self.to_inertia().principal()
 
     def scaled(self, factor: Float[ArrayLike, "*batch"]) -> "PhysicalTensor":
-        factor = jnp.asarray(factor)
+        log_factor = _log_factor(factor, self.log_diagonal)
         return PhysicalTensor(
-            self.log_diagonal + 0.5 * jnp.log(factor)[..., None],
-            self.lower * jnp.sqrt(factor)[..., None],
+            self.log_diagonal + 0.5 * log_factor, self.lower * jnp.exp(0.5 * log_factor)
         )
 
     def to_inertia(self) -> InertiaTensor:

@@ -27,6 +27,7 @@ def loss_value(free, fixed, data, loss: Loss, simulation: Simulation):
 def loss_and_gradient(free, fixed, data, loss: Loss, simulation: Simulation):
     """``(loss, ∂loss/∂free)`` of one body: forward mode (``jacfwd``) when the simulation's
     adjoint is ``ForwardMode`` (cheapest for a handful of parameters), reverse mode otherwise."""
+
     def value(free):
         v = loss_value(free, fixed, data, loss, simulation)
         return v, v
