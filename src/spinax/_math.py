@@ -61,17 +61,16 @@ def hat(v: Float[ArrayLike, "*batch 3"]) -> Float[Array, "*batch 3 3"]:
 def rescale(
     x: Float[ArrayLike, "*batch n"],
 ) -> tuple[Float[Array, "*batch n"], Float[Array, "*batch 1"]]:
-    """Split ``x = s y`` with ``s`` a power of two near ``max_i |x_i|``, so ``½ ≤ max_i |y_i| < 1``.
+    """Split ``x = s y`` with ``s = max_i |x_i|``, so that ``max_i |y_i| = 1``.
 
-    Dividing by a power of two is exact, and ``y`` can be squared without overflow or underflow
-    (quaternions of size 1e±200 in float64, 1e±20 in float32). ``s`` is held constant under
-    differentiation: every caller computes a quantity that does not depend on the choice of
-    ``s``, so its derivative with respect to ``s`` is zero. ``s = 1`` where ``x = 0``.
+    ``y`` can be squared without overflow or underflow (quaternions of size 1e±200 in float64,
+    1e±20 in float32, subnormal ones too). ``s`` is held constant under differentiation: every
+    caller computes a quantity that does not depend on the choice of ``s``, so its derivative
+    with respect to ``s`` is zero. ``s = 1`` where ``x = 0``.
     """
     x = jnp.asarray(x)
     largest = lax.stop_gradient(jnp.max(jnp.abs(x), axis=-1, keepdims=True))
-    _, exponent = jnp.frexp(largest)
-    scale = jnp.ldexp(jnp.ones_like(largest), exponent)
+    scale = jnp.where(largest == 0, 1, largest)
     return x / scale, scale
 
 

@@ -12,6 +12,7 @@ the offending batch elements become NaN and the others are unchanged.
 
 import jax
 import jax.numpy as jnp
+from jax import lax
 from jaxtyping import Array, ArrayLike, Float
 
 from . import quaternion
@@ -56,8 +57,8 @@ def orthonormalize(R: Float[ArrayLike, "*batch 3 3"]) -> Float[Array, "*batch 3 
     closed form, for a fixed number of steps (no data-dependent control flow). It is chosen over
     the eigenvector of Bar-Itzhack's 4 × 4 matrix because the eigendecomposition's derivative is
     NaN when the other three eigenvalues coincide, which they do at every exact rotation; the
-    unrolled iteration is differentiable everywhere with ``det R > 0``. ``R`` is first divided
-    by a power of two near its largest entry (the polar factor does not depend on scale). A
+    fixed-count iteration is differentiable everywhere with ``det R > 0``. ``R`` is first divided
+    by its largest entry in magnitude (the polar factor does not depend on scale). A
     matrix with determinant <= 0 is an error (its polar factor is not a rotation).
     """
     return reject(
@@ -71,14 +72,17 @@ def _orthonormalize(R: Array) -> tuple[Array, Array]:
     X = rescale(R.reshape(*batch, 9))[0].reshape(*batch, 3, 3)
     bad = det3(X) <= 0
     X = jnp.where(bad[..., None, None], jnp.eye(3, dtype=R.dtype), X)
-    for _ in range(_NEWTON_STEPS):
-        a, b, c = X[..., :, 0], X[..., :, 1], X[..., :, 2]
-        cofactor = jnp.stack([cross(b, c), cross(c, a), cross(a, b)], axis=-1)
-        det = det3(X)[..., None, None]
-        gamma_sq = _frobenius(cofactor) / (jnp.abs(det) * _frobenius(X))
-        gamma = jnp.sqrt(gamma_sq)
-        X = 0.5 * (gamma * X + cofactor / (gamma * det))
+    X = lax.fori_loop(0, _NEWTON_STEPS, lambda _, X: _newton_step(X), X)
     return X, bad
+
+
+def _newton_step(X: Array) -> Array:
+    """One step ``½ (γ X + X⁻ᵀ / γ)`` of Higham's scaled Newton iteration for the polar factor."""
+    a, b, c = X[..., :, 0], X[..., :, 1], X[..., :, 2]
+    cofactor = jnp.stack([cross(b, c), cross(c, a), cross(a, b)], axis=-1)  # det(X) X⁻ᵀ
+    det = det3(X)[..., None, None]
+    gamma = jnp.sqrt(_frobenius(cofactor) / (jnp.abs(det) * _frobenius(X)))
+    return 0.5 * (gamma * X + cofactor / (gamma * det))
 
 
 def _frobenius(m: Array) -> Array:
