@@ -65,7 +65,9 @@ class FitResult(eqx.Module):
 @eqx.filter_jit
 def _optimiser_step(free, fixed, opt_state, data, loss, simulation, optimizer, batched):
     values, gradient = over_bodies(loss_and_gradient, batched)(free, fixed, data, loss, simulation)
-    updates, opt_state = optimizer.update(gradient, opt_state, free)
+    # optax mixes int32 step counts with floats (bias corrections): not strict-promotion safe.
+    with jax.numpy_dtype_promotion("standard"):
+        updates, opt_state = optimizer.update(gradient, opt_state, free)
     return eqx.apply_updates(free, updates), opt_state, values
 
 
@@ -180,7 +182,8 @@ def fit(
     reference_trace = jnp.trace(model.inertia.tensor(), axis1=-2, axis2=-1)
 
     history = []
-    opt_state = optimizer.init(free) if steps else None
+    with jax.numpy_dtype_promotion("standard"):
+        opt_state = optimizer.init(free) if steps else None
     bar = _progress_bar(steps, progress)
     for _ in range(steps):
         free, opt_state, values = _optimiser_step(

@@ -47,6 +47,8 @@ class Identifiability(eqx.Module):
         scale_sensitivity: ``|J v| / (|J|₂ |v|)`` along the inertia-scale direction ``v``.
         ratios_only: ``True`` where only the ratios of the inertia are identifiable; the
             covariance is then the trace-constrained one.
+        scale_includes_torque: ``True`` where the unidentifiable scale is shared by the
+            inertia and the fitted torque (``I → cI``, ``T → cT``), not the inertia alone.
         trace: ``tr I`` at the analysed parameters (the scale convention when ``ratios_only``).
         noise: the noise level ``σ`` used (given, or estimated from the residuals).
         noise_estimated: ``True`` when ``σ`` was estimated as ``√(|r|² / (m − rank))``.
@@ -61,6 +63,7 @@ class Identifiability(eqx.Module):
     condition_number: Float[Array, "*batch"]
     scale_sensitivity: Float[Array, "*batch"]
     ratios_only: Bool[Array, "*batch"]
+    scale_includes_torque: Bool[Array, "*batch"]
     trace: Float[Array, "*batch"]
     noise: Float[Array, "*batch"]
     noise_estimated: bool = eqx.field(static=True)
@@ -77,9 +80,16 @@ class Identifiability(eqx.Module):
             f"condition number {float(pick(self.condition_number)):.3g}"
         )
         if bool(pick(self.ratios_only)):
+            what = "the inertia and torque" if bool(pick(self.scale_includes_torque)) else "it"
             lines.append(
-                "  only the ratios of the inertia are identifiable (the motion does not see its "
-                f"scale); convention: tr(I) held at {float(pick(self.trace)):.8g}"
+                "  only the ratios of the inertia are identifiable (scaling "
+                f"{what} leaves the motion unchanged); convention: tr(I) held at "
+                f"{float(pick(self.trace)):.8g}"
+            )
+        if int(pick(self.rank)) < p - int(bool(pick(self.ratios_only))):
+            lines.append(
+                "  warning: the Fisher information is rank deficient beyond the scale; "
+                "standard errors are not meaningful"
             )
         how = "estimated from the residuals" if self.noise_estimated else "as stated"
         lines.append(
@@ -144,20 +154,35 @@ def _analyse(theta, unravel, fixed, r, jac, data, noise, rtol, scale_tolerance, 
     model = model_of(theta)
     free = model.free()
 
-    def rescaled(theta, factor):
-        return ravel_pytree(eqx.filter(model_of(theta).with_inertia_scaled(factor), free))[0]
+    def rescaled(theta, factor, with_torque):
+        scaled = model_of(theta).scaled(factor, torque=with_torque)
+        return ravel_pytree(eqx.filter(scaled, free))[0]
 
     largest = jnp.linalg.norm(jac, ord=2)
+    with_torque = jnp.asarray(False)
     if model.fit_inertia and isinstance(model.inertia, AbstractInertiaParameterisation):
         one = jnp.ones((), theta.dtype)
-        _, direction = jax.jvp(lambda log_c: rescaled(theta, jnp.exp(log_c)), (0 * one,), (one,))
-        sensitivity = jnp.linalg.norm(jac @ direction) / (largest * jnp.linalg.norm(direction))
+        # Two candidate symmetries: the inertia alone (torque-free motion), and the inertia
+        # with the fitted torque (a torque linear in its fitted parameters). Take the nuller.
+        sensitivities = []
+        for joint in (False, True):
+            scale = lambda log_c, joint=joint: rescaled(theta, jnp.exp(log_c), joint)
+            _, direction = jax.jvp(scale, (0 * one,), (one,))
+            size = largest * jnp.linalg.norm(direction)
+            sensitivities.append(jnp.linalg.norm(jac @ direction) / size)
+        torque_fitted = bool(jax.tree.leaves(eqx.filter(model.torque, free.torque)))
+        with_torque = jnp.asarray(torque_fitted) & (sensitivities[1] < sensitivities[0])
+        sensitivity = jnp.where(with_torque, sensitivities[1], sensitivities[0])
         ratios_only = sensitivity < scale_tolerance
         if reference_trace is not None:
             factor = jnp.where(ratios_only, reference_trace / model.inertia.trace(), one)
-            new_theta = rescaled(theta, factor)
-            jac = jac @ jax.jacfwd(lambda th: rescaled(th, 1 / factor))(new_theta)
-            theta = new_theta
+            candidates = []
+            for joint in (False, True):
+                new_theta = rescaled(theta, factor, joint)
+                back = jax.jacfwd(lambda th, joint=joint: rescaled(th, 1 / factor, joint))
+                candidates.append((new_theta, jac @ back(new_theta)))
+            theta = jnp.where(with_torque, candidates[1][0], candidates[0][0])
+            jac = jnp.where(with_torque, candidates[1][1], candidates[0][1])
             model = model_of(theta)
         constraint = jax.grad(lambda th: model_of(th).inertia.trace())(theta)
     else:
@@ -188,7 +213,8 @@ def _analyse(theta, unravel, fixed, r, jac, data, noise, rtol, scale_tolerance, 
         condition_number=singular[0] / singular[-1],
         scale_sensitivity=sensitivity,
         ratios_only=ratios_only,
-        trace=model.inertia.trace(),
+        scale_includes_torque=ratios_only & with_torque,
+        trace=jnp.trace(model.inertia.tensor()),
         noise=sigma,
     )
     return theta, report

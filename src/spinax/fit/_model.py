@@ -120,9 +120,25 @@ class Model(eqx.Module):
             spec = eqx.tree_at(lambda m: m.torque, spec, chosen)
         return spec
 
-    def with_inertia_scaled(self, factor: Float[ArrayLike, "*batch"]) -> "Model":
-        """This model with ``I → factor · I`` (the inertia must be a parameterisation)."""
-        return eqx.tree_at(lambda m: m.inertia, self, self.inertia.scaled(factor))
+    def scaled(self, factor: Float[ArrayLike, "*batch"], *, torque: bool = False) -> "Model":
+        """This model with ``I → c I`` (the inertia must be a parameterisation) and, with
+        ``torque``, every fitted torque array multiplied by ``c`` too.
+
+        Torque-free motion is invariant under the first; a fitted torque law linear in its
+        parameters (body or global torque, damping coefficient) under the second.
+        """
+        model = eqx.tree_at(lambda m: m.inertia, self, self.inertia.scaled(factor))
+        if not torque:
+            return model
+        factor = jnp.asarray(factor)
+
+        def scale(x, fitted):
+            if not fitted:
+                return x
+            return x * jnp.reshape(factor, factor.shape + (1,) * (x.ndim - factor.ndim))
+
+        torque_law = jax.tree.map(scale, self.torque, self.free().torque)
+        return eqx.tree_at(lambda m: m.torque, model, torque_law)
 
 
 class Simulation(eqx.Module):

@@ -1,0 +1,184 @@
+"""``spinax fit FILE``: fit an inertia model (and a constant torque) to a recorded trajectory.
+
+Reads ``t, q0..q3`` (and optionally ``ω``) from CSV or NPZ (``spinax.io.load_trajectory``), fits
+the chosen inertia model together with the unknown initial state (orientation correction and
+angular velocity, started from the first sample and a finite difference or the first measured
+ω), prints the fitted parameters with standard errors and the identifiability report, and
+optionally plots observed against fitted quaternion components.
+"""
+
+import argparse
+import sys
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from .. import quaternion
+from ..models import BodyTorque, NoTorque
+from ._data import Observations
+from ._fit import fit
+from ._losses import Loss
+from ._model import Model, predict
+from ._parameterisation import PhysicalMoments, PhysicalTensor, PositiveMoments
+
+MODELS = {"principal": PositiveMoments, "physical": PhysicalMoments, "tensor": PhysicalTensor}
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="spinax fit",
+        description="Fit an inertia model (and optionally a constant body torque) to a "
+        "trajectory file (CSV or NPZ: t, q0..q3 scalar first, optionally omega body frame).",
+    )
+    parser.add_argument("file", help="trajectory file (.csv or .npz)")
+    parser.add_argument(
+        "--model",
+        choices=sorted(MODELS),
+        default="principal",
+        help="principal: positive principal moments; physical: moments obeying the triangle "
+        "inequalities; tensor: full physically valid body-frame tensor (default principal)",
+    )
+    parser.add_argument(
+        "--torque",
+        choices=["none", "body"],
+        default="none",
+        help="body: also fit a constant body-frame torque (default none: torque-free)",
+    )
+    parser.add_argument(
+        "--guess",
+        default="1,1,1",
+        help="initial principal moments I1,I2,I3 (default 1,1,1); with no torque acting, "
+        "their trace fixes the unidentifiable scale",
+    )
+    parser.add_argument(
+        "--noise",
+        type=float,
+        default=None,
+        metavar="DEG",
+        help="orientation noise, degrees per axis, for the standard errors (default: "
+        "estimated from the residuals)",
+    )
+    parser.add_argument(
+        "--omega-noise",
+        type=float,
+        default=None,
+        metavar="RAD_PER_S",
+        help="noise of measured omega; when given (with --noise) omega enters the loss",
+    )
+    parser.add_argument("--steps", type=int, default=100, help="Adam steps before the polish")
+    parser.add_argument("--plot", metavar="PNG", help="write observed vs fitted orientations")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    return parser
+
+
+def _initial_omega(t: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """``ω^B ≈ log(q(t0)* ⊗ q(t1)) / (t1 − t0)``: the body-frame rotation over the first step."""
+    step = quaternion.multiply(quaternion.conjugate(q[..., 0, :]), q[..., 1, :])
+    return np.asarray(quaternion.to_rotvec(step)) / (t[..., 1] - t[..., 0])[..., None]
+
+
+def _model(args, data: Observations, raw: dict) -> Model:
+    guess = np.array([float(x) for x in args.guess.split(",")])
+    if guess.shape != (3,):
+        raise ValueError(f"--guess needs three moments I1,I2,I3; got {args.guess!r}")
+    batch = data.batch_shape
+    guess = np.broadcast_to(guess, (*batch, 3))
+    inertia = MODELS[args.model].from_inertia(jnp.asarray(guess))
+    q0 = np.asarray(data.q[..., 0, :])
+    if raw.get("omega") is not None:
+        omega0 = np.asarray(raw["omega"])[..., 0, :]
+    else:
+        omega0 = _initial_omega(np.asarray(data.t), np.asarray(data.q))
+    torque = BodyTorque(jnp.zeros((*batch, 3))) if args.torque == "body" else NoTorque()
+    return Model(
+        inertia,
+        torque,
+        q0=q0,
+        omega0=omega0,
+        fit_torque=args.torque == "body",
+        fit_initial_orientation=True,
+        fit_initial_omega=True,
+    )
+
+
+def _plot(path: str, data: Observations, fitted: Model) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    single = jax.tree.map(lambda x: x[0], fitted) if data.batch_shape else fitted
+    t = np.asarray(data.t[0] if data.batch_shape else data.t)
+    observed = np.asarray(data.q[0] if data.batch_shape else data.q)
+    predicted = np.array(eqx.filter_jit(predict)(single, t).q)
+    # q and −q are one orientation: show the fitted curve in the observed hemisphere.
+    predicted *= np.sign(np.sum(observed * predicted, axis=-1, keepdims=True) + 1e-300)
+    figure, axes = plt.subplots(4, 1, sharex=True, figsize=(7, 7))
+    for k, ax in enumerate(axes):
+        ax.plot(t, observed[:, k], ".", markersize=3, label="observed")
+        ax.plot(t, predicted[:, k], "-", linewidth=1, label="fitted")
+        ax.set_ylabel(f"q{k}")
+    axes[0].legend(loc="upper right")
+    axes[-1].set_xlabel("t")
+    title = "spinax fit: observed vs fitted orientation"
+    axes[0].set_title(title + (" (body 0)" if data.batch_shape else ""))
+    figure.tight_layout()
+    figure.savefig(path, dpi=120)
+    plt.close(figure)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run ``spinax fit``; returns the exit status (0 success, 1 bad input or missing plotter)."""
+    args = _parser().parse_args(argv)
+    if args.plot is not None:
+        try:
+            import matplotlib  # noqa: F401
+        except ImportError:
+            print("spinax fit: --plot needs matplotlib (pip install matplotlib)", file=sys.stderr)
+            return 1
+    jax.config.update("jax_enable_x64", True)
+    from ..io import load_trajectory
+
+    try:
+        raw = load_trajectory(args.file)
+        omega = raw.get("omega") if args.omega_noise is not None else None
+        data = Observations(raw["t"], raw["q"], omega)
+        model = _model(args, data, raw)
+    except (OSError, ValueError) as error:
+        print(f"spinax fit: {error}", file=sys.stderr)
+        return 1
+    noise = None if args.noise is None else float(np.deg2rad(args.noise))
+    loss = Loss()
+    if omega is not None and noise is not None:
+        loss = Loss(omega_weight=(noise / args.omega_noise) ** 2)
+    result = fit(model, data, loss=loss, steps=args.steps, noise=noise, progress=not args.quiet)
+
+    diagnostics = result.diagnostics
+    n = int(np.prod(data.batch_shape))
+    print(
+        f"spinax fit: {args.file}: {data.t.shape[-1]} observations, model {args.model}, "
+        f"torque {args.torque}"
+    )
+    for i in range(n):
+        index = i if data.batch_shape else None
+
+        def pick(x, index=index):
+            return np.asarray(x) if index is None else np.asarray(x)[index]
+
+        status = "converged" if bool(pick(diagnostics.polish_converged)) else "not converged"
+        print(
+            f"body {i}: loss {float(pick(diagnostics.loss)):.4g} "
+            f"(rms {np.sqrt(float(pick(diagnostics.loss))):.3g} rad), "
+            f"Levenberg-Marquardt {int(pick(diagnostics.polish_steps))} steps, {status}"
+        )
+        print(diagnostics.identifiability.summary(index))
+    if args.plot is not None:
+        _plot(args.plot, data, result.model)
+        print(f"plot written to {args.plot}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

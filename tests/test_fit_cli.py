@@ -1,0 +1,73 @@
+"""``spinax fit`` command line (spinax.fit.cli.main): fit a file, report, plot, fail clearly."""
+
+import re
+import sys
+
+import diffrax as dfx
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from spinax.fit import Model, PositiveMoments, Simulation, predict
+from spinax.fit.cli import main
+from spinax.io import save_trajectory
+
+MOMENTS = np.array([1.3, 2.1, 2.9])
+
+
+@pytest.fixture(scope="module")
+def trajectory(tmp_path_factory):
+    """Torque-free motion of (1.3, 2.1, 2.9), 120 samples over 4 s, written as CSV."""
+    t = np.linspace(0.0, 4.0, 120)
+    q0 = np.array([0.9, 0.3, -0.2, 0.24])
+    truth = Model(
+        PositiveMoments.from_inertia(MOMENTS), q0=q0 / np.linalg.norm(q0), omega0=[0.7, -1.2, 0.9]
+    )
+    reference = Simulation(stepsize_controller=dfx.PIDController(rtol=1e-12, atol=1e-12))
+    path = tmp_path_factory.mktemp("fit_cli") / "tumbling.csv"
+    save_trajectory(path, t, np.asarray(predict(truth, jnp.asarray(t), reference).q))
+    return path
+
+
+@pytest.fixture(scope="module")
+def run(trajectory, tmp_path_factory):
+    plot = tmp_path_factory.mktemp("fit_cli_plot") / "fit.png"
+    argv = [str(trajectory), "--model", "physical", "--guess", "1.6,1.9,2.6", "--steps", "0"]
+    return plot, [*argv, "--plot", str(plot), "--noise", "0.5", "--quiet"]
+
+
+def test_fit_file_reports_ratios_and_plots(run, capsys):
+    plot, argv = run
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    values = {
+        name: (float(v), float(e))
+        for name, v, e in re.findall(r"^\s+(I\d)\s+=\s+(\S+) ± (\S+)$", out, flags=re.M)
+    }
+    fitted = np.array([values[k][0] for k in ("I1", "I2", "I3")])
+    # Torque-free: only ratios; the trace is held at the guess's, 1.6 + 1.9 + 2.6 = 6.1.
+    assert "only the ratios of the inertia are identifiable" in out
+    assert "tr(I) held at 6.1" in out
+    assert fitted.sum() == pytest.approx(6.1, rel=1e-7)
+    np.testing.assert_allclose(fitted / fitted.sum(), MOMENTS / MOMENTS.sum(), rtol=1e-6)
+    assert "rank 8 of 9" in out  # 3 moments + 3 initial ω + 3 initial orientation, less the scale
+    assert "σ = 0.00873 (as stated)" in out  # 0.5° in radians
+    assert all(values[k][1] > 0 for k in values)
+    assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_missing_matplotlib_is_a_clear_error(run, monkeypatch, capsys):
+    _, argv = run
+    monkeypatch.setitem(sys.modules, "matplotlib", None)
+    assert main(argv) == 1
+    assert "--plot needs matplotlib" in capsys.readouterr().err
+
+
+def test_bad_file_and_bad_guess(tmp_path, trajectory, capsys):
+    missing = tmp_path / "nothing.csv"
+    assert main([str(missing)]) == 1
+    assert "spinax fit:" in capsys.readouterr().err
+    assert main([str(trajectory), "--guess", "1,2"]) == 1
+    assert "--guess needs three moments" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main([str(trajectory), "--model", "cube"])
