@@ -94,6 +94,11 @@ class Renormalise(dfx.AbstractAdaptiveSolver, dfx.AbstractWrappedSolver):
     def root_find_max_steps(self):
         return self.solver.root_find_max_steps
 
+    @property
+    def scan_kind(self):
+        """The inner Runge-Kutta solver's loop kind (``DirectAdjoint`` sets it)."""
+        return self.solver.scan_kind
+
     def order(self, terms):
         return self.solver.order(terms)
 
