@@ -384,3 +384,11 @@ def test_broadcasting_over_leading_axes(rng):
     assert shape(Q.from_axis_angle, v, np.zeros((4, 1))) == (4, 1, 4)
     assert shape(Q.kinematics, b, v) == (2, 4)
     close(Q.rotate(a, v)[2, 0, 1], Q.rotate(a[2, 0, 1], v[0]), atol=0)
+
+
+def test_new_values_do_not_recompile(rng):
+    q, p = unit_quaternions(rng, 5), unit_quaternions(rng, 5)
+    Q.to_matrix(q), Q.slerp(q, p, 0.3), Q.multiply(q, p)
+    sizes = [Q._to_matrix._cache_size(), Q._slerp._cache_size(), Q.multiply._cache_size()]
+    Q.to_matrix(p), Q.slerp(p, q, 0.7), Q.multiply(p, q)
+    assert [Q._to_matrix._cache_size(), Q._slerp._cache_size(), Q.multiply._cache_size()] == sizes

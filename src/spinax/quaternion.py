@@ -12,9 +12,12 @@ nonzero scale: they divide by ``max |q_i|`` first, so quaternions of size
 1e±200 (float64) or 1e±20 (float32) neither overflow nor underflow.
 
 Errors: a wrong shape raises ``ValueError`` at trace time naming the argument. A zero quaternion
-given to a conversion (or a matrix with determinant <= 0 given to ``from_matrix``) raises
-``ValueError`` naming the problem and the batch indices when the values are concrete; under
-``jit``/``vmap``/``grad`` the offending batch elements become NaN and the others are unchanged.
+given to a conversion (a zero axis to ``from_axis_angle``, a matrix with determinant <= 0 to
+``from_matrix``) raises ``ValueError`` naming the problem and the batch indices when the values
+are concrete; under ``jit``/``vmap``/``grad`` the offending batch elements become NaN and the
+others are unchanged, bit for bit. Each such function is a jitted core returning the value and
+a mask of bad elements, and a thin wrapper that checks the mask when it is concrete; the other
+functions are jitted whole, so eager calls compile once per shape and dtype.
 """
 
 import functools
@@ -94,15 +97,21 @@ def identity(shape: tuple[int, ...] = (), dtype=None) -> Float[Array, "*shape 4"
     return jnp.broadcast_to(one, (*shape, 4))
 
 
-@functools.partial(jax.jit, static_argnames=("shape", "dtype"))
-def random(key: PRNGKeyArray, shape: tuple[int, ...] = (), dtype=None) -> Float[Array, "*shape 4"]:
-    """Unit quaternions uniformly distributed on SO(3) (Haar measure).
+def random(
+    key: PRNGKeyArray, shape: int | tuple[int, ...] = (), dtype=None
+) -> Float[Array, "*shape 4"]:
+    """Unit quaternions uniformly distributed on SO(3) (Haar measure), ``shape + (4,)``.
 
     Shoemake's subgroup algorithm (K. Shoemake, "Uniform random rotations", Graphics Gems III,
     1992): with ``u1, u2, u3 ~ U[0, 1)``, ``(√(1−u1) sin 2πu2, √(1−u1) cos 2πu2,
     √u1 sin 2πu3, √u1 cos 2πu3)`` is uniform on the unit 3-sphere, hence on SO(3).
     """
-    dtype = dtype if dtype is not None else jnp.result_type(float)
+    shape = (shape,) if isinstance(shape, int) else tuple(shape)
+    return _random(key, shape, jnp.dtype(dtype if dtype is not None else jnp.result_type(float)))
+
+
+@functools.partial(jax.jit, static_argnums=(1, 2))
+def _random(key: PRNGKeyArray, shape: tuple[int, ...], dtype) -> Array:
     u1, u2, u3 = jax.random.uniform(key, (3, *shape), dtype=dtype)
     a, b = jnp.sqrt(1 - u1), jnp.sqrt(u1)
     return jnp.stack(
