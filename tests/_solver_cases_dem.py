@@ -1,19 +1,21 @@
 """The DEM schemes' entries in the shared solver battery (tests/test_solver_battery.py).
 
 Each entry is ``(name, solver_factory, declared_order_q, declared_order_omega,
-norm_preserving)``. A declared order is an ``int`` when it is the same on both battery problems,
-or a dict ``{"free": p, "heavy_top": p}`` when it differs: several DEM schemes freeze the torque
-over a step or advance the angular momentum by forward Euler, so they are of higher order on a
-torque-free body than under an orientation-dependent torque (the reasons are in each solver's
-docstring; integrators.md §4). ``norm_preserving`` means ``|q| = 1`` to round-off after every
-step, by construction (exponentials, Cayley) or by the scheme's own renormalisation.
+norm_preserving)``. A declared order is an ``int`` when it is the same on every battery problem,
+or a dict by problem (``"free"``, ``"heavy_top"``, ``"driven"``) when it differs: several DEM
+schemes freeze the torque over a step or advance the angular momentum by forward Euler, so they
+are of higher order on a torque-free body than under an orientation- or time-dependent torque
+(the reasons are in each solver's docstring; integrators.md §4). ``norm_preserving`` means
+``|q| = 1`` to round-off after every step, by construction (exponentials, Cayley) or by the
+scheme's own renormalisation.
 """
 
 from spinax import solvers
 
 
-def _orders(free: int, heavy_top: int) -> dict[str, int]:
-    return {"free": free, "heavy_top": heavy_top}
+def _orders(free: int, torqued: int) -> dict[str, int]:
+    """Order ``free`` on the torque-free body, ``torqued`` on the heavy and the driven top."""
+    return {"free": free, "heavy_top": torqued, "driven": torqued}
 
 
 CASES = [
