@@ -5,6 +5,7 @@ the "double where" of jaxlie, so that the untaken branch never sees a singular a
 """
 
 import jax.numpy as jnp
+import numpy as np
 from jax import lax
 from jaxtyping import Array, ArrayLike, Float
 
@@ -61,16 +62,24 @@ def hat(v: Float[ArrayLike, "*batch 3"]) -> Float[Array, "*batch 3 3"]:
 def rescale(
     x: Float[ArrayLike, "*batch n"],
 ) -> tuple[Float[Array, "*batch n"], Float[Array, "*batch 1"]]:
-    """Split ``x = s y`` with ``s = max_i |x_i|``, so that ``max_i |y_i| = 1``.
+    """Split ``x = s y`` exactly, with ``s`` the power of two at or below ``max_i |x_i|``.
 
-    ``y`` can be squared without overflow or underflow (quaternions of size 1e±200 in float64,
-    1e±20 in float32, subnormal ones too). ``s`` is held constant under differentiation: every
-    caller computes a quantity that does not depend on the choice of ``s``, so its derivative
-    with respect to ``s`` is zero. ``s = 1`` where ``x = 0``.
+    Dividing by a power of two is exact, and ``1 <= max_i |y_i| < 2``: ``y`` can be squared
+    without overflow or underflow (quaternions of size 1e±200 in float64, 1e±20 in float32).
+    ``s`` is the exponent bits of ``max_i |x_i|`` (a mask, no logarithms), or the smallest
+    normal number where that is zero or subnormal. ``s`` is held constant under
+    differentiation: every caller computes a quantity that does not depend on the choice of
+    ``s``, so its derivative with respect to ``s`` is zero.
     """
     x = jnp.asarray(x)
     largest = lax.stop_gradient(jnp.max(jnp.abs(x), axis=-1, keepdims=True))
-    scale = jnp.where(largest == 0, 1, largest)
+    info = jnp.finfo(x.dtype)
+    bits = jnp.dtype(f"uint{info.bits}")
+    exponent_mask = np.array(((1 << info.nexp) - 1) << info.nmant, dtype=bits)
+    power = lax.bitcast_convert_type(
+        lax.bitcast_convert_type(largest, bits) & exponent_mask, x.dtype
+    )
+    scale = jnp.where(power == 0, info.smallest_normal, power)
     return x / scale, scale
 
 

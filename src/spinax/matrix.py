@@ -58,7 +58,7 @@ def orthonormalize(R: Float[ArrayLike, "*batch 3 3"]) -> Float[Array, "*batch 3 
     the eigenvector of Bar-Itzhack's 4 × 4 matrix because the eigendecomposition's derivative is
     NaN when the other three eigenvalues coincide, which they do at every exact rotation; the
     fixed-count iteration is differentiable everywhere with ``det R > 0``. ``R`` is first divided
-    by its largest entry in magnitude (the polar factor does not depend on scale). A
+    by a power of two near its largest entry (the polar factor does not depend on scale). A
     matrix with determinant <= 0 is an error (its polar factor is not a rotation).
     """
     return reject(

@@ -8,8 +8,8 @@ last axis and broadcasts over leading axes; float32 and float64 both work.
 Products (``multiply``, ``conjugate``, ``rotate``, ``kinematics``) are the plain algebra and
 assume unit quaternions where a rotation is meant. Conversions (``normalize``, ``inverse``,
 ``to_matrix``, ``to_axis_angle``, ``to_rotvec``, ``slerp``, ``angle_between``) accept any
-nonzero scale: they divide by ``max |q_i|`` first, so quaternions of size
-1e±200 (float64) or 1e±20 (float32) neither overflow nor underflow.
+nonzero scale: they first divide (exactly) by a power of two near ``max |q_i|``, so quaternions
+of size 1e±200 (float64) or 1e±20 (float32) neither overflow nor underflow.
 
 Errors: a wrong shape raises ``ValueError`` at trace time naming the argument. A zero quaternion
 given to a conversion (a zero axis to ``from_axis_angle``, a matrix with determinant <= 0 to
