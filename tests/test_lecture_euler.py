@@ -12,6 +12,11 @@ from spinax import euler
 DEG = np.pi / 180
 
 
+def stack(rows):
+    """A (..., 3, 3) array from nested rows of (...)-shaped entries."""
+    return np.stack([np.stack(np.broadcast_arrays(*row), -1) for row in rows], -2)
+
+
 def lecture_r30(eta, xi, lam):
     """The lecture's ``R^30`` for the 1-2-3 sequence, typed in from the slide."""
     ce, se, cx, sx, cl, sl = (
@@ -22,7 +27,7 @@ def lecture_r30(eta, xi, lam):
         np.cos(lam),
         np.sin(lam),
     )
-    return np.array(
+    return stack(
         [
             [cx * cl, ce * sl + se * sx * cl, se * sl - ce * sx * cl],
             [-cx * sl, ce * cl - se * sx * sl, se * cl + ce * sx * sl],
@@ -33,30 +38,20 @@ def lecture_r30(eta, xi, lam):
 
 def lecture_rate_matrix(xi, lam):
     """The lecture's ``ω^3 = E (η̇, ξ̇, λ̇)`` for the 1-2-3 sequence."""
-    return np.array(
-        [
-            [np.cos(xi) * np.cos(lam), np.sin(lam), 0],
-            [-np.cos(xi) * np.sin(lam), np.cos(lam), 0],
-            [np.sin(xi), 0, 1],
-        ]
-    )
+    cx, sx, cl, sl = np.cos(xi), np.sin(xi), np.cos(lam), np.sin(lam)
+    return stack([[cx * cl, sl, 0], [-cx * sl, cl, 0], [sx, 0, 1]])
 
 
 def lecture_inverse_rate_matrix(xi, lam):
     """The lecture's ``(η̇, ξ̇, λ̇) = E⁻¹ ω^3``."""
-    return np.array(
-        [
-            [np.cos(lam) / np.cos(xi), -np.sin(lam) / np.cos(xi), 0],
-            [np.sin(lam), np.cos(lam), 0],
-            [-np.tan(xi) * np.cos(lam), np.tan(xi) * np.sin(lam), 1],
-        ]
-    )
+    cx, tx, cl, sl = np.cos(xi), np.tan(xi), np.cos(lam), np.sin(lam)
+    return stack([[cl / cx, -sl / cx, 0], [sl, cl, 0], [-tx * cl, tx * sl, 1]])
 
 
 @pytest.mark.parametrize("seq", ["1-2-3", "123", "XYZ"])
 def test_lecture_r30_is_the_transpose_of_the_active_matrix(seq, rng):
-    angles = rng.uniform(-np.pi, np.pi, (20, 3))
-    expected = np.stack([lecture_r30(*a).T for a in angles])
+    angles = rng.uniform(-np.pi, np.pi, (1000, 3))
+    expected = np.swapaxes(lecture_r30(*angles.T), -1, -2)
     np.testing.assert_allclose(euler.to_matrix(angles, seq), expected, rtol=0, atol=1e-15)
 
 
@@ -93,14 +88,12 @@ def test_example_3_euler_angles_from_a_to_b():
 
 def test_example_4_euler_rates(rng):
     """ω^B = [[cξcλ, sλ, 0], [−cξsλ, cλ, 0], [sξ, 0, 1]] (η̇, ξ̇, λ̇), and the lecture's inverse."""
-    angles = rng.uniform(-1.4, 1.4, (50, 3))
-    rates = rng.normal(size=(50, 3))
-    expected = np.einsum(
-        "nij,nj->ni", np.stack([lecture_rate_matrix(a[1], a[2]) for a in angles]), rates
-    )
+    angles = rng.uniform(-1.4, 1.4, (1000, 3))
+    rates = rng.normal(size=(1000, 3))
+    expected = np.einsum("nij,nj->ni", lecture_rate_matrix(angles[:, 1], angles[:, 2]), rates)
     omega = np.asarray(euler.rates_to_omega(angles, rates, "1-2-3"))
     np.testing.assert_allclose(omega, expected, rtol=0, atol=1e-14)
-    inverse = np.stack([lecture_inverse_rate_matrix(a[1], a[2]) for a in angles])
+    inverse = lecture_inverse_rate_matrix(angles[:, 1], angles[:, 2])
     np.testing.assert_allclose(
         euler.omega_to_rates(angles, omega, "1-2-3"),
         np.einsum("nij,nj->ni", inverse, omega),
@@ -111,10 +104,11 @@ def test_example_4_euler_rates(rng):
 
 def test_example_4_gimbal_lock_at_xi_plus_minus_90_degrees():
     """The inverse is singular at ξ = ±π/2: det E = cos ξ vanishes, η̇ and λ̇ blow up."""
-    at_lock = np.array([[0.3, np.pi / 2, 0.2], [0.3, -np.pi / 2, 0.2]])
-    assert np.all(np.asarray(euler.gimbal_lock(at_lock, "1-2-3")) < 1e-16)
     np.testing.assert_allclose(euler.gimbal_lock(np.array([0.3, 0.5, 0.2]), "1-2-3"), np.cos(0.5))
-    rates = np.asarray(euler.omega_to_rates(at_lock, np.array([1.0, 0.0, 0.0]), "1-2-3"))
-    assert np.all(np.abs(rates[:, [0, 2]]) > 1e15)
-    # ξ̇ = sλ ω_x + cλ ω_y stays finite (the lecture's middle row has no 1/cξ).
-    np.testing.assert_allclose(rates[:, 1], np.sin(0.2), rtol=1e-15)
+    for xi in (np.pi / 2, -np.pi / 2):
+        at_lock = np.array([0.3, xi, 0.2])
+        assert float(euler.gimbal_lock(at_lock, "1-2-3")) < 1e-16
+        rates = np.asarray(euler.omega_to_rates(at_lock, np.array([1.0, 0.0, 0.0]), "1-2-3"))
+        assert np.all(np.abs(rates[[0, 2]]) > 1e15)
+        # ξ̇ = sλ ω_x + cλ ω_y stays finite (the lecture's middle row has no 1/cξ).
+        np.testing.assert_allclose(rates[1], np.sin(0.2), rtol=1e-15)
