@@ -119,17 +119,34 @@ def relative_l1(x: Float[Array, "... n"], reference: Float[Array, "... n"]) -> F
 def errors(solver, dts, t_error: float = T_ERROR):
     """Relative L1 errors ``(e_q, e_ω, t_N)`` at ``t_N = N dt``, ``N = round(t_error / dt)``,
     for each ``dt`` (numpy arrays). The error of q is sign-blind (``min`` over ``±q``)."""
+    e_q, e_omega, _, times = _errors(solver, dts, t_error)
+    return e_q, e_omega, times
+
+
+def _errors(solver, dts, t_error):
+    """``errors`` and, for ``Omelyan`` and ``SpiralLeapfrog``, the relative L1 error of the
+    staggered ``ω_{N−½}`` in ``solver_state`` against the exact ``ω(t_N − dt/2)``: the quantity
+    del Valle et al. report for their leapfrog schemes (NaN for the others)."""
     body, state0, _, _ = del_valle_cylinder()
-    run = jax.jit(lambda dt, n: run_fixed_steps(solver, body, state0, dt, n)[0])
+    run = jax.jit(lambda dt, n: run_fixed_steps(solver, body, state0, dt, n))
     steps = np.rint(t_error / np.asarray(dts)).astype(np.int64)
     times = steps * np.asarray(dts)
     q_ref = reference_quaternions(jnp.asarray(times))
-    e_q, e_omega = [], []
+    e_q, e_omega, e_half = [], [], []
     for dt, n, q, t in zip(dts, steps, q_ref, times, strict=True):
-        y = run(jnp.asarray(dt), jnp.asarray(n))
+        y, solver_state = run(jnp.asarray(dt), jnp.asarray(n))
         e_q.append(min(float(relative_l1(y.q, q)), float(relative_l1(-y.q, q))))
         e_omega.append(float(relative_l1(y.omega, analytic_omega(t))))
-    return np.array(e_q), np.array(e_omega), times
+        staggered = isinstance(solver, _staggered_omega())
+        half = relative_l1(solver_state[0], analytic_omega(t - dt / 2)) if staggered else np.nan
+        e_half.append(float(half))
+    return np.array(e_q), np.array(e_omega), np.array(e_half), times
+
+
+def _staggered_omega():
+    from ..solvers import Omelyan, SpiralLeapfrog
+
+    return (Omelyan, SpiralLeapfrog)
 
 
 def paper_dts() -> np.ndarray:
@@ -169,9 +186,9 @@ def main() -> None:
         if options.methods and name not in options.methods:
             continue
         start = time.perf_counter()
-        e_q, e_omega, _ = errors(solver, dts)
-        for dt, a, b in zip(dts, e_q, e_omega, strict=True):
-            print(f"{name}\t{dt:.3e}\t{a:.3e}\t{b:.3e}", flush=True)
+        e_q, e_omega, e_half, _ = _errors(solver, dts, T_ERROR)
+        for dt, a, b, c in zip(dts, e_q, e_omega, e_half, strict=True):
+            print(f"{name}\t{dt:.3e}\t{a:.3e}\t{b:.3e}\t{c:.3e}", flush=True)
         print(f"# {name}: {time.perf_counter() - start:.1f} s", flush=True)
 
 

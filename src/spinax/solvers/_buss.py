@@ -6,7 +6,6 @@ from .. import quaternion
 from .._math import cross
 from ..models import State, euler_equations
 from ._base import AbstractRotationSolver, BodyAccess, step_size
-from ._dem_common import momentum_global, omega_from_momentum
 
 
 class Buss(AbstractRotationSolver):
@@ -17,8 +16,11 @@ class Buss(AbstractRotationSolver):
     ``ω̄ = ω + (h/2) ω̇ + (h²/12) ω̇ × ω``, ``q₁ = Exp(h ω̄) ⊗ q₀``, ``L₁ = L₀ + h T^G₀``,
     ``ω₁ = I⁻¹ R(q₁)ᵀ L₁``,
 
-    with ``ω = R ω^B`` and ``ω̇ = R I⁻¹ (T^B − ω^B × I ω^B)`` at ``(t₀, q₀, ω₀)`` (the global
-    form ``I_G⁻¹ (T^G − ω × L^G)`` of the same vector) and ``L^G = R I ω^B``.
+    with ``ω = R ω^B``, ``ω̇ = R I⁻¹ (T^B − ω^B × I ω^B)`` at ``(t₀, q₀, ω₀)`` and
+    ``L^G = R I ω^B``. Computed in the body frame of ``q₀``, which is the same arithmetic
+    rotated by ``R(q₀)ᵀ``: ``q₁ = q₀ ⊗ Exp(h ω̄^B)`` and ``ω₁ = I⁻¹ Exp(h ω̄^B)ᵀ (I ω₀ + h T^B₀)``;
+    it never converts through ``q`` itself, so round-off in ``|q|`` (which such conversions
+    would amplify, 1e7 steps at dt = 1e-7) cannot reach ω.
 
     Buss's paper gives the orientation update; how ``L`` is advanced under a torque is not
     stated there or in the PFC manual, and del Valle et al. take forward Euler, ``L₁ = L₀ +
@@ -37,10 +39,10 @@ class Buss(AbstractRotationSolver):
         inertia = access.body.inertia
         h = step_size(terms, t0, t1, y0.omega)
         torque = access.torque(t0, y0.q, y0.omega, args)
-        omega = quaternion.rotate(y0.q, y0.omega)
-        omega_dot = quaternion.rotate(y0.q, euler_equations(inertia, y0.omega, torque))
-        omega_bar = omega + (h / 2) * omega_dot + (h * h / 12) * cross(omega_dot, omega)
-        q1 = quaternion.multiply(quaternion.from_rotvec(h * omega_bar), y0.q)
-        momentum = momentum_global(inertia, y0.q, y0.omega) + h * quaternion.rotate(y0.q, torque)
-        y1 = State(q1, omega_from_momentum(inertia, q1, momentum))
+        omega_dot = euler_equations(inertia, y0.omega, torque)
+        omega_bar = y0.omega + (h / 2) * omega_dot + (h * h / 12) * cross(omega_dot, y0.omega)
+        rotation = quaternion.from_rotvec(h * omega_bar)
+        momentum = inertia.apply(y0.omega) + h * torque
+        omega1 = inertia.solve(quaternion.rotate(quaternion.conjugate(rotation), momentum))
+        y1 = State(quaternion.multiply(y0.q, rotation), omega1)
         return y1, None, dict(y0=y0, y1=y1), None, dfx.RESULTS.successful
