@@ -1,0 +1,119 @@
+"""The ``spinax`` command (also ``python -m spinax``).
+
+Subcommands: ``demo`` (tumbling bodies, the intermediate-axis flip, charts and an accuracy
+table), ``simulate`` (a TOML/JSON scene file or a built-in scene to NPZ/CSV), ``lecture`` (the
+lecture's worked examples computed with spinax), ``bench`` (``spinax.bench``) and ``fit``
+(``spinax.fit.cli``). Each subcommand's module is imported only when it runs, so ``--help``
+stays fast.
+"""
+
+import argparse
+import sys
+
+_DESCRIPTION = """\
+spinax: batched, accurate, differentiable rigid-body rotation in JAX.
+
+commands:
+  demo              integrate a batch of tumbling bodies (with the intermediate-axis flip)
+                    against the exact solution; write charts and an accuracy table
+  simulate SCENE    run a scene file (.toml/.json) or a built-in scene; write NPZ/CSV
+  lecture           print the lecture's worked examples, computed with spinax
+  bench ...         speed and accuracy benchmarks (spinax bench --help)
+  fit FILE ...      fit inertia (and a torque) to a trajectory file (spinax fit --help)
+
+Conventions: q = q^GB scalar first (q0, q1, q2, q3), Hamilton product; ω is the body-frame ω^B.
+Run 'spinax COMMAND --help' for a command's options.
+"""
+
+_DELEGATED = {"bench": ("spinax.bench", "main"), "fit": ("spinax.fit.cli", "main")}
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="spinax",
+        description=_DESCRIPTION,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        usage="spinax [-h] [--version] {demo,simulate,lecture,bench,fit} ...",
+    )
+    from .. import __version__
+
+    parser.add_argument("--version", action="version", version=f"spinax {__version__}")
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND", title=argparse.SUPPRESS)
+
+    demo = commands.add_parser(
+        "demo",
+        help="the demo: tumbling bodies vs the exact solution",
+        description="Integrate a batch of tumbling bodies (spins near each principal axis, "
+        "including the unstable intermediate axis that flips) with three solvers, compare "
+        "them with the exact solution, print an accuracy table and write charts.",
+    )
+    demo.add_argument(
+        "--out", default="spinax-demo", help="output directory (default ./spinax-demo)"
+    )
+
+    simulate = commands.add_parser(
+        "simulate",
+        help="run a scene file or a built-in scene",
+        description="Integrate a scene and save the trajectory. SCENE is a .toml or .json "
+        "file (tables inertia, torque, initial, time, solver, output; see 'spinax simulate "
+        "--example') or the name of a built-in scene ('spinax simulate --list').",
+    )
+    simulate.add_argument("scene", nargs="?", metavar="SCENE_OR_FILE")
+    simulate.add_argument("--out", help="trajectory file (.npz or .csv); overrides output.path")
+    simulate.add_argument("--list", action="store_true", help="list the built-in scenes")
+    simulate.add_argument(
+        "--example", action="store_true", help="print an annotated example scene file (TOML)"
+    )
+
+    commands.add_parser(
+        "lecture",
+        help="the lecture's worked examples",
+        description="Print the results of the lecture's eight worked examples (DESIGN.md), "
+        "computed with spinax, including the quaternion-rate erratum of example 7.",
+    )
+    for name, help_text in (("bench", "speed vs accuracy benchmarks"), ("fit", "fit inertia")):
+        commands.add_parser(name, help=help_text, add_help=False)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the ``spinax`` command with ``argv`` (default ``sys.argv[1:]``); returns the exit
+    status: 0 on success, 1 on bad input (with a message on stderr), 2 on bad usage."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv and argv[0] in _DELEGATED:
+        return _delegate(argv[0], argv[1:])
+    parser = _parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exit_:
+        return int(exit_.code or 0)
+    if args.command is None:
+        parser.print_help()
+        return 0
+    if args.command == "demo":
+        from ._demo import run_demo
+
+        return run_demo(args.out)
+    if args.command == "simulate":
+        from ._simulate import run_simulate
+
+        return run_simulate(args.scene, out=args.out, list_=args.list, example=args.example)
+    from ._lecture import run_lecture
+
+    return run_lecture()
+
+
+def _delegate(command: str, argv: list[str]) -> int:
+    """``spinax bench`` / ``spinax fit``: hand the rest of the line to their own ``main``."""
+    import importlib
+
+    module_name, function = _DELEGATED[command]
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as error:
+        print(f"spinax {command}: not available ({error})", file=sys.stderr)
+        return 1
+    try:
+        return int(getattr(module, function)(argv) or 0)
+    except SystemExit as exit_:
+        return exit_.code if isinstance(exit_.code, int) else (0 if exit_.code is None else 2)

@@ -1,0 +1,248 @@
+"""Scene files for ``spinax simulate``: TOML or JSON, validated field by field.
+
+A scene (every table but ``initial`` and ``time`` optional)::
+
+    [inertia]              # one of: moments, tensor, sphere, transverse + axial
+    moments = [1.0, 2.0, 3.0]          # or [[...], ...]: one row per body
+    [torque]               # type = none | body | global | damping | proportional_damping | gravity
+    type = "body"
+    value = [0.0, 0.0, 0.1]            # body/global: value; damping: coefficient;
+                                       # proportional_damping: gamma; gravity: mass, offset, g
+    [initial]
+    q = [1.0, 0.0, 0.0, 0.0]           # q^GB scalar first, default identity; (4,) or (N, 4)
+    omega = [[0.01, 2.0, 0.0], [2.0, 0.01, 0.0]]   # body frame, rad/s; (3,) or (N, 3)
+    [time]
+    t0 = 0.0
+    t1 = 10.0
+    saves = 101                        # evenly spaced saved times in [t0, t1], or ts = [...]
+    [solver]
+    name = "auto"                      # auto (exact when a closed form exists, else Tsit5),
+                                       # a spinax.solvers class or a diffrax solver
+    dt = 0.01                          # fixed steps; without dt: adaptive with rtol, atol
+    [output]
+    path = "trajectory.npz"            # .npz or .csv (spinax.io), optional extxyz = "x.xyz"
+
+Every error is a ``SceneError`` (a ``ValueError``) that names the field, e.g.
+``scene field 'inertia.moments': expected 3 numbers per body, got shape (2,)``.
+"""
+
+import json
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+TORQUE_TYPES = ("none", "body", "global", "damping", "proportional_damping", "gravity")
+_INERTIA_KINDS = ("moments", "tensor", "sphere", "transverse")
+_TABLES = ("name", "description", "inertia", "torque", "initial", "time", "solver", "output")
+
+
+class SceneError(ValueError):
+    """A scene file or table that cannot be simulated; the message names the field."""
+
+    def __init__(self, field: str, problem: str):
+        super().__init__(f"scene field '{field}': {problem}")
+        self.field = field
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A validated scene: numpy arrays and plain values, nothing built yet."""
+
+    name: str
+    inertia: dict[str, np.ndarray]
+    torque: dict[str, Any]
+    q0: np.ndarray
+    omega0: np.ndarray
+    ts: np.ndarray
+    solver: str
+    dt: float | None
+    rtol: float
+    atol: float
+    output: dict[str, str]
+
+
+def read_scene_file(path: str | Path) -> dict[str, Any]:
+    """Parse a ``.toml`` or ``.json`` scene file into a dict (not yet validated)."""
+    path = Path(path)
+    if path.suffix not in (".toml", ".json"):
+        raise SceneError("file", f"{path} must end in .toml or .json")
+    try:
+        text = path.read_text()
+    except OSError as error:
+        raise SceneError("file", f"cannot read {path}: {error.strerror}") from None
+    try:
+        return tomllib.loads(text) if path.suffix == ".toml" else json.loads(text)
+    except (tomllib.TOMLDecodeError, json.JSONDecodeError) as error:
+        raise SceneError(
+            "file", f"{path} is not valid {path.suffix[1:].upper()}: {error}"
+        ) from None
+
+
+def _table(raw: dict, name: str, required: bool) -> dict:
+    value = raw.get(name)
+    if value is None:
+        if required:
+            raise SceneError(name, "missing (a table is required)")
+        return {}
+    if not isinstance(value, dict):
+        raise SceneError(name, f"must be a table, got {type(value).__name__}")
+    return value
+
+
+def _unknown(table: dict, allowed: tuple[str, ...], prefix: str) -> None:
+    for key in table:
+        if key not in allowed:
+            where = f"{prefix}.{key}" if prefix else key
+            raise SceneError(where, f"unknown field (allowed: {', '.join(allowed)})")
+
+
+def _array(value, field: str, last: tuple[int, ...], *, positive: bool = False) -> np.ndarray:
+    """A finite float array whose trailing shape is ``last`` (leading axes: bodies)."""
+    try:
+        x = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise SceneError(field, f"expected numbers, got {value!r}") from None
+    if x.ndim < len(last) or x.shape[x.ndim - len(last) :] != last or x.ndim > len(last) + 1:
+        want = " × ".join(map(str, last)) if last else "a number"
+        per = f"{want} numbers" if last else want
+        raise SceneError(field, f"expected {per} (per body), got shape {x.shape}")
+    if not np.all(np.isfinite(x)):
+        raise SceneError(field, "must be finite")
+    if positive and not np.all(x > 0):
+        raise SceneError(field, "must be positive")
+    return x
+
+
+def _inertia(table: dict) -> dict[str, np.ndarray]:
+    _unknown(table, ("moments", "tensor", "sphere", "transverse", "axial"), "inertia")
+    kinds = [k for k in _INERTIA_KINDS if k in table]
+    if len(kinds) != 1:
+        raise SceneError("inertia", "give exactly one of moments, tensor, sphere, transverse+axial")
+    kind = kinds[0]
+    if kind == "moments":
+        return {"moments": _array(table["moments"], "inertia.moments", (3,), positive=True)}
+    if kind == "tensor":
+        return {"tensor": _array(table["tensor"], "inertia.tensor", (3, 3))}
+    if kind == "sphere":
+        return {"sphere": _array(table["sphere"], "inertia.sphere", (), positive=True)}
+    if "axial" not in table:
+        raise SceneError("inertia.axial", "missing (a symmetric top needs transverse and axial)")
+    return {
+        "transverse": _array(table["transverse"], "inertia.transverse", (), positive=True),
+        "axial": _array(table["axial"], "inertia.axial", (), positive=True),
+    }
+
+
+def _torque(table: dict) -> dict[str, Any]:
+    kind = table.get("type", "none")
+    if kind not in TORQUE_TYPES:
+        raise SceneError("torque.type", f"unknown type {kind!r} (one of {', '.join(TORQUE_TYPES)})")
+    fields = {
+        "none": {},
+        "body": {"value": (3,)},
+        "global": {"value": (3,)},
+        "damping": {"coefficient": ()},
+        "proportional_damping": {"gamma": ()},
+        "gravity": {"mass": (), "offset": (3,), "g": (3,)},
+    }[kind]
+    _unknown(table, ("type", *fields), "torque")
+    out: dict[str, Any] = {"type": kind}
+    for key, last in fields.items():
+        if key not in table:
+            if key == "g":
+                continue
+            raise SceneError(f"torque.{key}", f"missing (torque type {kind!r} needs it)")
+        out[key] = _array(table[key], f"torque.{key}", last)
+    return out
+
+
+def _times(table: dict) -> np.ndarray:
+    _unknown(table, ("t0", "t1", "saves", "ts"), "time")
+    if "ts" in table:
+        ts = _array(table["ts"], "time.ts", ())
+        if ts.ndim != 1 or ts.size < 2 or not np.all(np.diff(ts) > 0):
+            raise SceneError("time.ts", "must be a list of at least 2 increasing times")
+        return ts
+    for key in ("t0", "t1"):
+        if not isinstance(table.get(key), int | float) or isinstance(table.get(key), bool):
+            raise SceneError(f"time.{key}", "missing or not a number")
+    t0, t1 = float(table["t0"]), float(table["t1"])
+    if not (math.isfinite(t0) and math.isfinite(t1) and t1 > t0):
+        raise SceneError("time.t1", f"must be finite and after t0 = {t0}")
+    saves = table.get("saves", 101)
+    if not isinstance(saves, int) or isinstance(saves, bool) or saves < 2:
+        raise SceneError("time.saves", f"must be an integer >= 2, got {saves!r}")
+    return np.linspace(t0, t1, saves)
+
+
+def _positive_number(table: dict, key: str, default: float | None, field: str) -> float | None:
+    value = table.get(key, default)
+    if value is None:
+        return None
+    if not isinstance(value, int | float) or isinstance(value, bool) or not value > 0:
+        raise SceneError(field, f"must be a positive number, got {value!r}")
+    return float(value)
+
+
+def _initial(table: dict, inertia: dict) -> tuple[np.ndarray, np.ndarray]:
+    _unknown(table, ("q", "omega"), "initial")
+    if "omega" not in table:
+        raise SceneError("initial.omega", "missing (body-frame angular velocity, rad/s)")
+    omega = _array(table["omega"], "initial.omega", (3,))
+    q = _array(table.get("q", [1.0, 0.0, 0.0, 0.0]), "initial.q", (4,))
+    norm = np.linalg.norm(q, axis=-1)
+    if not np.all(np.abs(norm - 1) < 1e-6):
+        raise SceneError("initial.q", f"must be unit quaternions (scalar first); norms {norm}")
+    leading = [(omega, 1), (q, 1)] + [(v, _rank(k)) for k, v in inertia.items()]
+    sizes = {x.shape[0] for x, rank in leading if x.ndim > rank}
+    if len(sizes) > 1:
+        raise SceneError(
+            "initial", f"inertia and initial give different batch sizes {sorted(sizes)}"
+        )
+    batch = (sizes.pop(),) if sizes else ()
+    q = np.broadcast_to(q / norm[..., None], (*batch, 4))
+    return q, np.broadcast_to(omega, (*batch, 3))
+
+
+def _rank(kind: str) -> int:
+    return {"moments": 1, "tensor": 2}.get(kind, 0)
+
+
+def parse_scene(raw: dict[str, Any], default_name: str = "scene") -> Scene:
+    """Validate a scene dict (from a file or built in); raises ``SceneError`` naming the field."""
+    if not isinstance(raw, dict):
+        raise SceneError("file", "the top level must be a table")
+    _unknown(raw, _TABLES, "")
+    inertia = _inertia(_table(raw, "inertia", required=False) or {"moments": [1.0, 2.0, 3.0]})
+    torque = _torque(_table(raw, "torque", required=False))
+    q0, omega0 = _initial(_table(raw, "initial", required=True), inertia)
+    ts = _times(_table(raw, "time", required=True))
+    solver = _table(raw, "solver", required=False)
+    _unknown(solver, ("name", "dt", "rtol", "atol"), "solver")
+    name = solver.get("name", "auto")
+    if not isinstance(name, str):
+        raise SceneError("solver.name", f"must be a string, got {name!r}")
+    output = _table(raw, "output", required=False)
+    _unknown(output, ("path", "extxyz"), "output")
+    for key, value in output.items():
+        if not isinstance(value, str):
+            raise SceneError(f"output.{key}", f"must be a path string, got {value!r}")
+    if "path" in output and Path(output["path"]).suffix not in (".npz", ".csv"):
+        raise SceneError("output.path", f"{output['path']!r} must end in .npz or .csv")
+    return Scene(
+        name=str(raw.get("name", default_name)),
+        inertia=inertia,
+        torque=torque,
+        q0=q0,
+        omega0=omega0,
+        ts=ts,
+        solver=name,
+        dt=_positive_number(solver, "dt", None, "solver.dt"),
+        rtol=_positive_number(solver, "rtol", 1e-8, "solver.rtol"),
+        atol=_positive_number(solver, "atol", 1e-8, "solver.atol"),
+        output=dict(output),
+    )

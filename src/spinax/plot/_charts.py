@@ -1,0 +1,170 @@
+"""The charts of ``spinax.plot``: time series, triads, polhode, log-log comparisons."""
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from .. import analysis, quaternion
+from ..models import AbstractInertia, RigidBody, State
+from ._backend import axes
+
+_AXIS_COLOURS = ("tab:red", "tab:green", "tab:blue")
+_TINY = 1e-17  # floor for log axes: an exactly conserved invariant still shows up
+
+
+def omega(
+    t,
+    omega,
+    *,
+    reference=None,
+    ax: Any = None,
+    title: str | None = None,
+) -> Any:
+    """Body-frame angular velocity components ω_x, ω_y, ω_z (rad/s) against time.
+
+    Args:
+        t: times ``(T,)``.
+        omega: ``ω^B`` of one body, ``(T, 3)``.
+        reference: another ``(T, 3)`` run (e.g. ``spinax.exact.free_motion``), drawn dashed.
+        ax: axes to draw on (default: a new figure).
+        title: axes title.
+    """
+    ax = axes(ax)
+    t, omega = np.asarray(t), np.asarray(omega)
+    for k, (name, colour) in enumerate(zip("xyz", _AXIS_COLOURS, strict=True)):
+        ax.plot(t, omega[:, k], color=colour, label=f"$\\omega_{name}$")
+        if reference is not None:
+            ax.plot(t, np.asarray(reference)[:, k], color="k", lw=0.8, ls="--")
+    if reference is not None:
+        ax.plot([], [], color="k", lw=0.8, ls="--", label="reference")
+    ax.set(xlabel="t (s)", ylabel="$\\omega^B$ (rad/s)", title=title)
+    ax.legend(loc="best", fontsize="small")
+    return ax
+
+
+def invariants(
+    t, states: State, inertia: AbstractInertia | RigidBody, *, ax: Any = None, label: str = ""
+) -> Any:
+    """Relative drift of the kinetic energy and of |L| from their initial values, over time.
+
+    ``|E(t) − E(0)| / E(0)`` and ``||L(t)| − |L(0)|| / |L(0)|`` (``spinax.analysis``); for a
+    batch the worst body at each time. Both are conserved by torque-free motion, so this is the
+    integrator's error there.
+
+    Args:
+        t: times ``(T,)``.
+        states: ``State`` with ``q (T, *batch, 4)``, ``ω (T, *batch, 3)``.
+        inertia: the bodies' inertia model or ``RigidBody``.
+        ax: axes (default: a new figure); the y axis is logarithmic.
+        label: prefix for the legend entries (to compare runs on one axes).
+    """
+    ax = axes(ax)
+    energy = np.asarray(analysis.kinetic_energy(states, inertia))
+    momentum = np.asarray(analysis.angular_momentum_norm(states, inertia))
+    colour = None  # one colour per run: energy solid, |L| dashed
+    for name, series, style in (("energy", energy, "-"), ("|L|", momentum, "--")):
+        drift = np.abs(series - series[:1]) / np.abs(series[:1])
+        worst = drift.reshape(drift.shape[0], -1).max(axis=-1)
+        (line,) = ax.semilogy(
+            np.asarray(t), np.maximum(worst, _TINY), ls=style, color=colour, label=f"{label}{name}"
+        )
+        colour = line.get_color()
+    ax.set(xlabel="t (s)", ylabel="relative drift")
+    ax.legend(loc="best", fontsize="small")
+    return ax
+
+
+def triads(q, *, times=None, ax: Any = None, spacing: float = 2.5) -> Any:
+    """The body axes ``e_x, e_y, e_z`` (red, green, blue; the columns of ``R^GB``) in 3D.
+
+    Args:
+        q: orientations ``q^GB`` of one body at K chosen times, ``(K, 4)``.
+        times: the K times, written under each triad.
+        ax: 3D axes (default: a new figure).
+        spacing: distance between consecutive triads along the global x axis.
+    """
+    ax = axes(ax, projection="3d", figsize=(7.0, 3.5))
+    R = np.asarray(quaternion.to_matrix(np.asarray(q)))
+    for k, frame in enumerate(R):
+        origin = np.array([k * spacing, 0.0, 0.0])
+        for j, colour in enumerate(_AXIS_COLOURS):
+            ax.quiver(*origin, *frame[:, j], color=colour, lw=1.5)
+        if times is not None:
+            ax.text(origin[0], 0.0, -1.4, f"t = {float(np.asarray(times)[k]):.3g}", ha="center")
+    ax.set(xlim=(-1, (len(R) - 1) * spacing + 1), ylim=(-1, 1), zlim=(-1, 1))
+    ax.set_box_aspect(((len(R) - 1) * spacing + 2, 2, 2), zoom=1.6)
+    ax.view_init(elev=20, azim=-80)
+    ax.set_axis_off()
+    return ax
+
+
+def polhode(states: State, inertia: AbstractInertia | RigidBody, *, ax: Any = None) -> Any:
+    """The path of ``L^B / |L|`` on the body-frame unit sphere (the polhode family).
+
+    Torque-free motion keeps ``L^B`` on the intersection of the momentum sphere and the energy
+    ellipsoid: closed loops around the major and minor axes, the separatrix through the
+    intermediate axis.
+
+    Args:
+        states: ``State`` with ``ω (T, 3)`` or ``(T, N, 3)`` (one curve per body).
+        inertia: the bodies' inertia model or ``RigidBody``.
+        ax: 3D axes (default: a new figure).
+    """
+    ax = axes(ax, projection="3d", figsize=(5.0, 5.0))
+    L = np.asarray(analysis.angular_momentum(states, inertia))
+    L = L / np.linalg.norm(L, axis=-1, keepdims=True)
+    curves = L.reshape(L.shape[0], -1, 3)
+    u, v = np.meshgrid(np.linspace(0, 2 * np.pi, 30), np.linspace(0, np.pi, 15))
+    ax.plot_wireframe(np.cos(u) * np.sin(v), np.sin(u) * np.sin(v), np.cos(v), lw=0.2, color="0.7")
+    for n in range(curves.shape[1]):
+        ax.plot(*curves[:, n].T, lw=1.2)
+    ax.set(xlabel="L_x/|L|", ylabel="L_y/|L|", zlabel="L_z/|L|")
+    ax.set_box_aspect((1, 1, 1))
+    return ax
+
+
+def _loglog(curves: Mapping[str, Sequence], ax: Any, xlabel: str, ylabel: str, title) -> Any:
+    ax = axes(ax)
+    for name, (x, y) in curves.items():
+        ax.loglog(np.asarray(x), np.asarray(y), marker="o", ms=3, label=name)
+    ax.set(xlabel=xlabel, ylabel=ylabel, title=title)
+    ax.grid(True, which="both", lw=0.3)
+    ax.legend(loc="best", fontsize="small")
+    return ax
+
+
+def work_precision(
+    curves: Mapping[str, Sequence],
+    *,
+    ax: Any = None,
+    xlabel: str = "error",
+    ylabel: str = "wall time per body-step (s)",
+    title: str | None = None,
+) -> Any:
+    """Work-precision chart: one log-log curve ``(error, cost)`` per solver.
+
+    Args:
+        curves: ``{solver name: (errors, costs)}``, arrays of equal length (one point per
+            tolerance or step size).
+        ax, xlabel, ylabel, title: the axes and their labels.
+    """
+    return _loglog(curves, ax, xlabel, ylabel, title)
+
+
+def stability(
+    curves: Mapping[str, Sequence],
+    *,
+    ax: Any = None,
+    xlabel: str = "step size dt (s)",
+    ylabel: str = "relative energy drift",
+    title: str | None = None,
+) -> Any:
+    """Stability chart: one log-log curve ``(dt, drift)`` per solver (long-run invariant drift
+    against the step size; where a curve shoots up, the scheme has gone unstable).
+
+    Args:
+        curves: ``{solver name: (step sizes, drifts)}``.
+        ax, xlabel, ylabel, title: the axes and their labels.
+    """
+    return _loglog(curves, ax, xlabel, ylabel, title)
