@@ -16,6 +16,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+import spinax
 from spinax import (
     Gravity,
     InertiaTensor,
@@ -192,6 +193,20 @@ def test_unequal_steps_and_backward_time(name):
     np.testing.assert_allclose(y_back.omega, y0.omega, atol=2 * tolerance)
 
 
+def test_integrate_saves_synchronous_states():
+    # spinax.integrate with SaveAt(ts) on the step grid: the saved (q, ω) are the synchronous
+    # states of manual stepping (the leapfrog's half-step ω stays inside solver_state)
+    body, solver = heavy_top(), ALL["Omelyan"]()
+    y0 = State(Q0, OMEGA0)
+    ts = jnp.array([0.0, 0.25, 0.5, 1.0])
+    saved = spinax.integrate(body, y0, 0.0, 1.0, 0.05, solver=solver, saveat=dfx.SaveAt(ts=ts))
+    stepped = jax.jit(lambda n: run_fixed_steps(solver, body, y0, 0.05, n)[0])
+    for t, q, omega in zip(ts, saved.ys.q, saved.ys.omega, strict=True):
+        manual = stepped(jnp.asarray(round(float(t) / 0.05)))
+        np.testing.assert_allclose(q, manual.q, atol=1e-13)
+        np.testing.assert_allclose(omega, manual.omega, atol=1e-13)
+
+
 # --- long-time energy: bounded for the reversible leapfrogs, drifting for synchronous SPIRAL ---
 
 
@@ -261,7 +276,7 @@ def _top(mass):
     return RigidBody(PrincipalMoments(MOMENTS), Gravity(mass, OFFSET, G))
 
 
-@pytest.mark.parametrize("name", tiered(ALL, {"Seelen", "Spiral"}))
+@pytest.mark.parametrize("name", tiered(ALL, {"Seelen"}))
 def test_reverse_mode_gradient_of_the_step(name):
     # reverse mode through ten steps (the step, fixed-point sweeps and solver state included)
     solver = ALL[name]()
