@@ -4,6 +4,7 @@ from typing import Any, get_origin
 
 import diffrax as dfx
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import jax.tree_util as jtu
 import optimistix as optx
@@ -124,7 +125,14 @@ def integrate(
         stepsize_controller = eqx.tree_at(
             lambda c: c.norm, stepsize_controller, PerBodyRMSNorm(batch_ndim)
         )
-    return _step(
+    # diffrax's in-graph error check (``eqx.error_if``) routes the outputs through a host
+    # callback on one device, which gathers a batch sharded over several devices: for such
+    # concrete inputs, solve with throw=False and raise from the concrete result instead.
+    sharded = any(
+        isinstance(x, jax.Array) and not isinstance(x, jax.core.Tracer) and len(x.devices()) > 1
+        for x in jtu.tree_leaves((body, state0))
+    )
+    sol = _step(
         body,
         state0,
         t0,
@@ -138,8 +146,11 @@ def integrate(
         progress_meter,
         rep,
         args,
-        throw,
+        throw and not sharded,
     )
+    if throw and sharded and not bool(sol.result == dfx.RESULTS.successful):
+        raise RuntimeError(f"spinax.integrate: {dfx.RESULTS[sol.result]}")
+    return sol
 
 
 @eqx.filter_jit
