@@ -78,11 +78,10 @@ _DZH_STATE0 = spinax.State(
 )
 
 
-def _crossings(L_y, grid):
-    """Zeros of ``L_y`` on [0, 100]: bracketed on ``grid``, then bisected."""
-    values = np.asarray(L_y(jnp.asarray(grid)))
+def _crossings(L_y, grid, values):
+    """Zeros of ``L_y`` bracketed by sign changes of ``values`` on ``grid``, then bisected."""
     k = np.nonzero(np.sign(values[:-1]) != np.sign(values[1:]))[0]
-    return _bisect(L_y, grid[k], grid[k + 1]), values
+    return _bisect(L_y, grid[k], grid[k + 1])
 
 
 def _bisect(L_y, lo, hi):
@@ -106,17 +105,18 @@ def test_dzhanibekov_flip_times_match_the_exact_solution():
         100.0,
         solver=STEPPER,
         stepsize_controller=TIGHT,
-        saveat=dfx.SaveAt(dense=True),
+        saveat=dfx.SaveAt(ts=grid, dense=True),
         max_steps=100_000,
     )
     stepped = eqx.filter_jit(lambda sol, t: 2.0 * jax.vmap(sol.evaluate)(t).omega[:, 1])
-    flips, values = _crossings(lambda t: stepped(sol, t), grid)
+    values = 2.0 * np.asarray(sol.ys.omega[:, 1])
+    flips = _crossings(lambda t: stepped(sol, t), grid, values)
     assert len(flips) == 4
     assert values.max() > 1.99 and values.min() < -1.99  # L_y alternates near ±2
     exact = jax.jit(
         lambda t: 2.0 * spinax.exact.free_motion(_DZH_INERTIA, _DZH_STATE0, t).omega[:, 1]
     )
-    exact_flips, _ = _crossings(exact, grid)
+    exact_flips = _bisect(exact, flips - 0.05, flips + 0.05)
     np.testing.assert_allclose(flips, exact_flips, rtol=1e-6)
 
     # Independent oracle: scipy's DOP853 with event location.
@@ -220,7 +220,14 @@ def _loss(params, adjoint):
     moments, omega0, torque = params[:3], params[3:6], params[6:]
     body = spinax.RigidBody(spinax.PrincipalMoments(moments), spinax.BodyTorque(torque))
     sol = spinax.integrate(
-        body, spinax.State(_Q0, omega0), 0.0, 1.0, 0.05, solver=STEPPER, adjoint=adjoint
+        body,
+        spinax.State(_Q0, omega0),
+        0.0,
+        1.0,
+        0.05,
+        solver=STEPPER,
+        adjoint=adjoint,
+        max_steps=20,
     )
     return analysis.orientation_error(sol.ys.q[-1], _Q_TARGET)
 

@@ -21,7 +21,7 @@ _T1 = 4.0
 _TS = jnp.linspace(0.0, _T1, 97)  # mostly between steps
 
 
-def _run(solver, rtol):
+def _run(solver, rtol, dense=False):
     return dfx.diffeqsolve(
         spinax.RigidBodyTerm(_BODY),
         solver,
@@ -29,7 +29,7 @@ def _run(solver, rtol):
         _T1,
         None,
         _STATE0,
-        saveat=dfx.SaveAt(ts=_TS, dense=True),
+        saveat=dfx.SaveAt(ts=_TS, dense=dense),
         stepsize_controller=dfx.PIDController(rtol=rtol, atol=rtol),
     )
 
@@ -38,7 +38,7 @@ def _run(solver, rtol):
 def runs():
     reference = _run(dfx.Dopri8(), 1e-13)
     plain = _run(dfx.Tsit5(), 1e-7)
-    wrapped = _run(spinax.Renormalise(dfx.Tsit5()), 1e-7)
+    wrapped = _run(spinax.Renormalise(dfx.Tsit5()), 1e-7, dense=True)
     return reference, plain, wrapped
 
 

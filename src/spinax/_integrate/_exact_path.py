@@ -40,10 +40,11 @@ class ExactPath(eqx.Module):
     t1: Real[Array, ""]
 
     def evaluate(self, t0, t1=None, left: bool = True) -> State:
-        value = self._at(jnp.asarray(t0))
+        value = _state_at(self, jnp.asarray(t0))
         if t1 is None:
             return value
-        return jax.tree_util.tree_map(lambda a, b: a - b, self._at(jnp.asarray(t1)), value)
+        later = _state_at(self, jnp.asarray(t1))
+        return jax.tree_util.tree_map(lambda a, b: a - b, later, value)
 
     def derivative(self, t, left: bool = True) -> State:
         return jax.jvp(self.evaluate, (t,), (jnp.ones_like(t),))[1]
@@ -55,6 +56,12 @@ class ExactPath(eqx.Module):
         if isinstance(torque, ProportionalDamping):
             return exact.damped_motion(self.body.inertia, torque.gamma, self.state0, elapsed)
         return exact.free_motion(self.body.inertia, self.state0, elapsed)
+
+
+@eqx.filter_jit
+def _state_at(path: ExactPath, t: Real[Array, "*times"]) -> State:
+    """``path._at`` compiled, so that ``sol.evaluate`` outside ``jit`` is one call."""
+    return path._at(t)
 
 
 def exact_solution(
@@ -83,7 +90,7 @@ def exact_solution(
     ts = ys = None
     if pieces:
         ts = jnp.concatenate(pieces)
-        states = path.evaluate(ts)
+        states = path._at(ts)
         ys = jax.vmap(subs.fn, in_axes=(0, 0, None))(ts, states, args)
     zero = jnp.array(0)
     stats = {
