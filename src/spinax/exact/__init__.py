@@ -1,1 +1,9 @@
-"""Exact solutions: torque-free and damped rigid-body motion. Being written."""
+"""Exact solutions: torque-free and damped rigid-body motion, written in JAX.
+
+``free_motion`` and ``damped_motion`` take an inertia model and a ``State``;
+``free_motion_principal`` is the array core in a principal frame.
+"""
+
+from ._free import free_motion_principal as free_motion_principal
+from ._motion import damped_motion as damped_motion
+from ._motion import free_motion as free_motion

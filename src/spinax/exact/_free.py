@@ -1,0 +1,303 @@
+"""Exact torque-free motion of a rigid body: Jacobi elliptic functions and Legendre's Π.
+
+Body angular momentum ``m = I ω`` in a principal frame obeys ``ṁ = m × ω``; |m| = G and the
+energy 2T = m·ω are conserved. Labelling the axes (by a proper signed permutation, the
+"Jacobi frame") so that axis 3 is the extremal axis about which m circulates and axis 2 is the
+intermediate one, the solution is (Celledoni, Fassò, Säfström & Zanna, SIAM J. Sci. Comput.
+30(4), 2084 (2008), §2, with the corrections of P. Leroy's note in Principia's
+``documentation/Celledoni.tex``; derivation re-checked here)::
+
+    m(t) = (A1 cn u, A2 sn u, A3 dn u),   u = λ t + u0,   parameter k² (= 1 − mc)
+    Δj = G² − 2T Ij (cancellation-free: Δ1 = m2² I21/I2 + m3² I31/I3, ...), Ijh = Ij − Ih
+    A1² = I1 Δ3/I13,  A2² = I2 Δ3/I23,  A3² = I3 Δ1/I31,  k² = Δ3 I21/(I23 Δ1),
+    mc = I31 Δ2/(I32 Δ1),  λ = sgn(A1 A3 I31) √(Δ1 I32/(I1 I2 I3)),  u0 = F(φ0|k²)
+
+with A2 > 0, sgn A1 = sgn m1(0) (so the initial amplitude ``φ0 = atan2(m2/A2, m1/A1)`` lies in
+[−π/2, π/2], which keeps the separatrix k² = 1 finite) and sgn A3 = sgn m3(0). Axis 3 is the
+largest moment when Δ2 >= 0 (below the separatrix) and the smallest when Δ2 < 0.
+
+The orientation follows from the conservation of L^G = q m q*: with ``p(m)`` the shortest
+rotation taking m/G onto ``e = sgn(m3) e3`` (``p = (G + m·e, m × e)/|·|``) and ``r_e(ψ)`` the
+rotation by ψ about e, ``q(t) = q0 ⊗ p(m(0))* ⊗ r_e(ψ(t)) ⊗ p(m(t))`` where
+``ψ̇ = G/I3 − (Δ3/(G I3)) / (1 + |m3|/G)``. Integrating (with β = |A3|/G and
+``1 − n = I2 I31/(I1 I32)``, n = I3 I21/(I1 I23) <= 0)::
+
+    ψ(t) = (G/I3) t + (G I31/(λ I1 I3)) [Φ(u) − Φ(u0)],
+    Φ(u) = Π(n; am u | k²) − (β/√(1−n)) arctan(√(1−n) tan(am u)),
+
+the arctangent taken continuously in am u, and Π continued quasi-periodically.
+
+Degenerate bodies need no special formula: a symmetric top has k² = 0 exactly (sn = sin, dn = 1,
+Π = φ: uniform precession), on either side of its symmetry axis. Only steady rotations (a
+sphere, ω along a principal axis or in the plane of two equal moments, ω = 0) take the branch
+``q(t) = q0 ⊗ exp(ω t/2)``; it is written so that its derivatives with respect to the moments
+are those of the first-order perturbed motion, which keeps gradients right at a sphere.
+"""
+
+import jax
+import jax.numpy as jnp
+from jaxtyping import Array, ArrayLike, Float
+
+from .. import quaternion
+from .._math import cross, safe_norm
+from .._shapes import as_inexact, broadcast_batch, check_last_axis
+from ..special._jacobi import jacobi_with, landen
+from ..special._legendre import legendre_reduced, periods
+
+Scalar = Float[Array, "*batch"]
+
+
+def _sqrt(x: Scalar) -> Scalar:
+    """√max(x, 0) with a finite (zero) derivative at 0 (amplitudes of steady rotations)."""
+    positive = x > 0
+    return jnp.where(positive, jnp.sqrt(jnp.where(positive, x, 1)), 0)
+
+
+def _sign(x: Scalar) -> Scalar:
+    """±1 with +1 at 0 (a sign choice, not a derivative)."""
+    return jnp.where(x < 0, -1.0, 1.0).astype(x.dtype)
+
+
+def _align(m: Float[Array, "*batch 3"], e: Float[Array, "*batch 3"], G: Scalar):
+    """The shortest rotation taking m/|m| onto the unit vector e: ``(G + m·e, m × e)`` normalised.
+
+    m·e >= 0 in every use, so the norm ``√(2G(G + m·e))`` vanishes only at m = 0 (identity).
+    """
+    w = G + jnp.sum(m * e, axis=-1)
+    unnormalised = jnp.concatenate([w[..., None], cross(m, e)], axis=-1)
+    norm = safe_norm(unnormalised)
+    nonzero = norm > 0
+    identity = quaternion.identity(norm.shape, norm.dtype)
+    return jnp.where(
+        nonzero[..., None], unnormalised / jnp.where(nonzero, norm, 1)[..., None], identity
+    )
+
+
+def _about(
+    e: Float[Array, "*batch 3"], angle: Float[Array, "*batch 1"]
+) -> Float[Array, "*batch 4"]:
+    """Rotation by ``angle`` about the unit vector e: ``(cos(angle/2), sin(angle/2) e)``."""
+    half = angle / 2
+    return jnp.concatenate([jnp.cos(half), jnp.sin(half) * e], axis=-1)
+
+
+def _apply(S: Float[Array, "*batch 3 3"], v: Float[Array, "*batch 3"]) -> Float[Array, "*batch 3"]:
+    """``S v`` over the last axes (a 3×3 product written out: no batched matmul needed)."""
+    return jnp.sum(S * v[..., None, :], axis=-1)
+
+
+def _jacobi_frame(moments: Float[Array, "*batch 3"], m: Float[Array, "*batch 3"]):
+    """The signed permutation S (a rotation) with ``m^J = S m``: Jacobi axes ``(a, b, c)``.
+
+    ``a, b, c`` sort the moments so that b is intermediate and c is the axis m circulates
+    about (largest moment if Δ2 >= 0, smallest otherwise); the first row's sign makes
+    ``det S = +1``, so ṁ = m × ω keeps its form. Built from comparisons (the rank of each
+    moment, ties broken by index) rather than a sort and gathers, which compile slowly.
+    """
+    below = moments[..., None, :] < moments[..., :, None]  # [i, j]: I_j < I_i
+    earlier = jnp.broadcast_to(jnp.tril(jnp.ones((3, 3), dtype=bool), k=-1), below.shape)
+    tie = (moments[..., None, :] == moments[..., :, None]) & earlier
+    rank = jnp.sum(below | tie, axis=-1)  # position of moment i in ascending order
+    positions = jnp.broadcast_to(jnp.arange(3)[:, None], below.shape)
+    ascending = (rank[..., None, :] == positions).astype(m.dtype)  # [r, i]
+    low, mid, high = (_apply(ascending, moments)[..., i] for i in range(3))
+    m_low, _, m_high = (_apply(ascending, m)[..., i] for i in range(3))
+    delta_mid = m_high**2 * (high - mid) / high + m_low**2 * (low - mid) / low
+    S = jnp.where((delta_mid >= 0)[..., None, None], ascending, ascending[..., ::-1, :])
+    det = jnp.sum(S[..., 0, :] * cross(S[..., 1, :], S[..., 2, :]), axis=-1)
+    return S * jnp.stack([det, jnp.ones_like(det), jnp.ones_like(det)], axis=-1)[..., :, None]
+
+
+def _deltas(moments: Float[Array, "*batch 3"], m: Float[Array, "*batch 3"]):
+    """``Δj = G² − 2T Ij`` as sums of same-signed terms: ``Δ1 = m2² I21/I2 + m3² I31/I3``, ..."""
+    I1, I2, I3 = moments[..., 0], moments[..., 1], moments[..., 2]
+    m1, m2, m3 = m[..., 0], m[..., 1], m[..., 2]
+    I21, I31, I32 = I2 - I1, I3 - I1, I3 - I2
+    d1 = m2**2 * I21 / I2 + m3**2 * I31 / I3
+    d2 = m3**2 * I32 / I3 - m1**2 * I21 / I1
+    d3 = -(m1**2) * I31 / I1 - m2**2 * I32 / I2
+    return d1, d2, d3
+
+
+class _Elliptic:
+    """Per-body constants of the elliptic solution in the Jacobi frame (module docstring)."""
+
+    def __init__(self, moments: Float[Array, "*batch 3"], m: Float[Array, "*batch 3"]):
+        I1, I2, I3 = moments[..., 0], moments[..., 1], moments[..., 2]
+        m1, m2, m3 = m[..., 0], m[..., 1], m[..., 2]
+        I21, I31, I32 = I2 - I1, I3 - I1, I3 - I2
+        d1, d2, d3 = _deltas(moments, m)
+        self.G = G = safe_norm(m)
+        self.a1 = _sign(m1) * _sqrt(-I1 * d3 / I31)
+        self.a2 = _sqrt(-I2 * d3 / I32)
+        self.a3 = _sign(m3) * _sqrt(I3 * d1 / I31)
+        k2 = -d3 * I21 / (I32 * d1)
+        mc = I31 * d2 / (I32 * d1)
+        # Each of k² and 1 − k² is accurate where it is small; take the other by subtraction.
+        self.k2 = jnp.where(k2 < 0.5, k2, 1 - mc)
+        self.mc = jnp.where(k2 < 0.5, 1 - k2, mc)
+        self.lam = _sign(m1) * _sign(m3) * _sign(I31) * _sqrt(d1 * I32 / (I1 * I2 * I3))
+        # Initial amplitude; (m2, m1) = 0 only for rotation about axis 3, where it is 0.
+        polar = (m1 == 0) & (m2 == 0)
+        phi0 = jnp.arctan2(
+            jnp.where(polar, 0, m2 * jnp.abs(self.a1)), jnp.where(polar, 1, jnp.abs(m1) * self.a2)
+        )
+        sn0, cn0 = jnp.sin(phi0), jnp.cos(phi0)
+        self.n = I3 * I21 / (I1 * (I2 - I3))
+        self.root_1mn = jnp.sqrt(I2 * I31 / (I1 * I32))
+        self.beta = jnp.abs(self.a3) / G
+        self.rate = G / I3
+        self.coefficient = G * I31 / (self.lam * I1 * I3)
+        # One Carlson run gives F(φ0) = u0 and Π(n; φ0) (|φ0| <= π/2, no continuation), and
+        # the complete Π(n|k²) for the continuation, at a finite stand-in on the separatrix
+        # (mc = 0), where am u never leaves (−π/2, π/2).
+        finite = self.mc > 0
+        ones, zeros = jnp.ones_like(phi0), jnp.zeros_like(phi0)
+        f, pi = legendre_reduced(
+            jnp.stack([self.n, self.n]),
+            jnp.stack([sn0, ones]),
+            jnp.stack([cn0 * cn0, zeros]),
+            jnp.stack([self.k2, jnp.where(finite, self.k2, 0)]),
+            jnp.stack([self.mc, jnp.where(finite, self.mc, 1)]),
+        )
+        self.u0, self.pi_complete = f[0], pi[1]
+        self.phase0 = pi[0] - self._arctan(sn0, cn0, phi0)
+        self.landen = landen(self.k2, self.mc)
+
+    def _arctan(self, sn, cn, am):
+        """``(β/a) arctan(a tan φ)``, continuous in φ = am:
+        ``φ + atan((a − 1) sin φ cos φ / (cos²φ + a sin²φ))`` (the denominator stays > 0)."""
+        a = self.root_1mn
+        return self.beta / a * (am + jnp.arctan((a - 1) * sn * cn / (cn * cn + a * sn * sn)))
+
+    def _phase(self, sn, cn, am):
+        """Φ(u) from the Jacobi functions of u (``am = φ' + jπ``: ``sin φ' = ±sn``,
+        ``cos² φ' = cn²``)."""
+        j = jnp.round(am / jnp.pi)
+        s = jnp.where(j % 2 == 0, sn, -sn)
+        _, pi = legendre_reduced(self.n, s, cn * cn, self.k2, self.mc)
+        return pi + periods(j, self.pi_complete) - self._arctan(sn, cn, am)
+
+    def __call__(self, t: Scalar):
+        """``(m^J(t), ψ(t))``."""
+        sn, cn, dn, am = jacobi_with(self.landen, self.lam * t + self.u0)
+        m = jnp.stack([self.a1 * cn, self.a2 * sn, self.a3 * dn], axis=-1)
+        psi = self.rate * t + self.coefficient * (self._phase(sn, cn, am) - self.phase0)
+        return m, psi
+
+
+def _steady(moments, q0, omega0, m0, t):
+    """Rotation at constant ω: ``(q0 ⊗ exp(ω t/2), ω)`` in value (t of shape ``(*batch, 1)``).
+
+    The derivatives are those of the first-order perturbed motion about it, exact at a sphere
+    for every t: ``m(t) ≈ m0 + t m0 × ω0`` (ṁ = m × ω is first order in the asymmetry) and
+    ``q(t) ≈ q0 ⊗ r_e(2T t/G) ⊗ p(m(t))`` with e = m0/G (ψ̇ = 2T/G up to second order).
+    """
+    G = safe_norm(m0)
+    moving = G > 0
+    G_safe = jnp.where(moving, G, 1)
+    exact_q = quaternion.multiply(q0, quaternion.from_rotvec(omega0 * t))
+    m_lin = m0 + t * cross(m0, omega0)
+    omega_lin = m_lin / moments
+    e = jnp.where(moving[..., None], m0 / G_safe[..., None], jnp.zeros_like(m0).at[..., 2].set(1))
+    rate = jnp.where(moving, jnp.sum(m0 * omega0, axis=-1) / G_safe, 0)
+    q_lin = quaternion.multiply(
+        quaternion.multiply(q0, _about(e, rate[..., None] * t)), _align(m_lin, e, safe_norm(m_lin))
+    )
+    q_lin = jnp.where(moving[..., None], q_lin, exact_q)
+    sg = jax.lax.stop_gradient
+    return q_lin + sg(exact_q - q_lin), omega_lin + sg(omega0 - omega_lin)
+
+
+def _check_times(t: ArrayLike) -> Array:
+    t = as_inexact(t)
+    if t.ndim > 1:
+        raise ValueError(f"t must be a scalar or have shape (T,); got shape {t.shape}")
+    return t
+
+
+def over_times(at, t: Array):
+    """``at(t)`` for a scalar t; for t of shape (T,), stacked along a new leading axis."""
+    return jax.vmap(at)(t) if t.ndim == 1 else at(t)
+
+
+def principal_flow(moments: Array, q0: Array, omega0: Array):
+    """The exact flow of torque-free bodies from ``(q0, ω0)`` in a principal frame.
+
+    Returns ``at(t) -> (q^GP(t), ω^P(t))`` for times t of any shape broadcasting with the
+    batch; everything that depends only on the bodies is computed once, here.
+    """
+    moments = check_last_axis(moments, 3, "moments")
+    q0 = check_last_axis(q0, 4, "q0")
+    omega0 = check_last_axis(omega0, 3, "omega0")
+    moments, q0, omega0 = broadcast_batch((moments, 1), (q0, 1), (omega0, 1))
+    batch = moments.shape[:-1]
+
+    m0 = moments * omega0
+    S = _jacobi_frame(moments, m0)
+    S_transpose = jnp.swapaxes(S, -1, -2)
+    moments_j = _apply(jnp.abs(S), moments)
+    m0_j = _apply(S, m0)
+
+    def to_principal(v):
+        return _apply(S_transpose, v)
+
+    d1, _, _ = _deltas(moments_j, m0_j)
+    steady = (
+        (moments_j[..., 0] == moments_j[..., 2])
+        | (moments_j[..., 1] == moments_j[..., 2])
+        | (d1 == 0)
+        | ((m0_j[..., 0] == 0) & (m0_j[..., 2] == 0))
+    )
+    # Harmless stand-ins keep the elliptic branch finite (values and gradients) where unused.
+    dummy_moments = jnp.broadcast_to(jnp.array([1.0, 2.0, 3.0], moments.dtype), moments.shape)
+    dummy_m = jnp.broadcast_to(jnp.array([0.1, 0.1, 1.0], moments.dtype), moments.shape)
+    elliptic = _Elliptic(
+        jnp.where(steady[..., None], dummy_moments, moments_j),
+        jnp.where(steady[..., None], dummy_m, m0_j),
+    )
+    axis = to_principal(
+        jnp.stack([jnp.zeros_like(d1), jnp.zeros_like(d1), _sign(m0_j[..., 2])], axis=-1)
+    )
+    start = quaternion.multiply(q0, quaternion.conjugate(_align(m0, axis, safe_norm(m0))))
+
+    def at(t):
+        t = jnp.broadcast_to(t, batch)
+        m_j, psi = elliptic(t)
+        m = to_principal(m_j)
+        q = quaternion.multiply(
+            quaternion.multiply(start, _about(axis, psi[..., None])), _align(m, axis, elliptic.G)
+        )
+        q_steady, omega_steady = _steady(moments, q0, omega0, m0, t[..., None])
+        return (
+            jnp.where(steady[..., None], q_steady, q),
+            jnp.where(steady[..., None], omega_steady, m / moments),
+        )
+
+    return at
+
+
+def free_motion_principal(
+    moments: Float[ArrayLike, "*batch 3"],
+    q0: Float[ArrayLike, "*batch 4"],
+    omega0: Float[ArrayLike, "*batch 3"],
+    t: Float[ArrayLike, ""] | Float[ArrayLike, " T"],
+) -> tuple[Float[Array, "*shape 4"], Float[Array, "*shape 3"]]:
+    """Exact torque-free motion written in a principal frame P.
+
+    Args:
+        moments: principal moments ``(I1, I2, I3) > 0`` in any order, ``(*batch, 3)``; no
+            triangle inequality is needed (the mathematical test bodies are allowed).
+        q0: initial orientation ``q^GP``, ``(*batch, 4)``, unit.
+        omega0: initial angular velocity in principal components, ``(*batch, 3)``.
+        t: time, a scalar or a ``(T,)`` array (which adds a leading time axis).
+
+    Returns:
+        ``(q, omega)``: ``q^GP(t)`` of shape ``shape + (4,)`` and ``ω^P(t)`` of shape
+        ``shape + (3,)``, where ``shape`` is ``(T, *batch)`` or ``batch``.
+
+    The branch (asymmetric body above or below the separatrix or on it, symmetric top, steady
+    rotation) is chosen per body with ``jnp.where``, so one batch may mix them; values and
+    gradients are finite in all of them (see the module docstring for the formulas).
+    """
+    return over_times(principal_flow(moments, q0, omega0), _check_times(t))

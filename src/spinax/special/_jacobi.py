@@ -1,0 +1,122 @@
+"""Jacobi elliptic functions and the complete integral K by the arithmetic-geometric mean.
+
+Parameter convention of scipy and DLMF: ``m = k²`` (not the modulus k, not ``1 − m``).
+"""
+
+import jax
+import jax.numpy as jnp
+from jaxtyping import Array, ArrayLike, Float
+
+from ._args import float_arrays
+
+# The AGM of (1, √(1 − m)) converges quadratically once started; 14 steps bring c_N/a_N below
+# float64 round-off for every 1 − m >= 1e-300 (8 steps suffice for 1 − m >= 1e-12). A fixed
+# count keeps the functions free of data-dependent loops.
+AGM_STEPS = 14
+
+
+def _agm(m: Float[Array, "*batch"], mc: Float[Array, "*batch"]) -> tuple[Array, Array]:
+    """The AGM sequence ``(a_i, c_i)``, i = 1..N (stacked on a leading axis), from ``a_0 = 1``,
+    ``b_0 = √mc``, ``mc = 1 − m``.
+
+    ``c_i = (a_{i−1} − b_{i−1})/2`` is computed as ``c_{i−1}² / (4 a_i)`` (from
+    ``a_{i−1}² − b_{i−1}² = 4 a_i c_i`` and ``c_{i−1}² = a_{i−1}² − b_{i−1}²``, ``c_0² = m``):
+    no cancellation for small m and no ``√m``, so derivatives are finite at ``m = 0``.
+    A ``lax.scan`` rather than an unrolled loop keeps compilation short.
+    """
+
+    def step(carry, _):
+        a, b, c_sq = carry
+        a_next = (a + b) / 2
+        c = c_sq / (4 * a_next)
+        return (a_next, jnp.sqrt(a * b), c * c), (a_next, c)
+
+    _, (a, c) = jax.lax.scan(step, (jnp.ones_like(m), jnp.sqrt(mc), m), length=AGM_STEPS)
+    return a, c
+
+
+def ellipk(m: Float[ArrayLike, "*batch"]) -> Float[Array, "*batch"]:
+    """Complete elliptic integral of the first kind ``K(m) = ∫₀^{π/2} dθ/√(1 − m sin²θ)``.
+
+    ``K(m) = π / (2 AGM(1, √(1 − m)))`` (DLMF 19.8.5), for ``m < 1``; ``K(1) = ∞``.
+
+    Args:
+        m: parameter ``m = k² <= 1``, any shape.
+
+    Returns:
+        ``K(m)``, same shape.
+    """
+    (m,) = float_arrays(m)
+    below = m < 1
+    m_safe = jnp.where(below, m, 0)
+    a_n = _agm(m_safe, 1 - m_safe)[0][-1]
+    return jnp.where(below, jnp.pi / (2 * a_n), jnp.where(m == 1, jnp.inf, jnp.nan))
+
+
+def _sech(u: Float[Array, "*batch"]) -> Float[Array, "*batch"]:
+    """``1/cosh u`` without overflow, with a finite derivative for every u."""
+    decay = jnp.exp(-jnp.abs(u))
+    return 2 * decay / (1 + decay * decay)
+
+
+def ellipj(
+    u: Float[ArrayLike, "*batch"], m: Float[ArrayLike, "*batch"]
+) -> tuple[
+    Float[Array, "*batch"], Float[Array, "*batch"], Float[Array, "*batch"], Float[Array, "*batch"]
+]:
+    """Jacobi elliptic functions ``sn, cn, dn`` and the amplitude ``am`` (as scipy's ellipj).
+
+    Descending Landen transformation / AGM (DLMF 22.20(ii), as in Cephes ``ellpj``):
+    ``φ_N = 2^N a_N u`` and ``φ_{i−1} = ½ (φ_i + arcsin(c_i sin φ_i / a_i))``, then
+    ``am = φ_0``, ``sn = sin φ_0``, ``cn = cos φ_0`` and ``dn = √(1 − m + m cn²)`` (more accurate
+    than Cephes' ``cos φ_0 / cos(φ_1 − φ_0)``, whose error reaches 4e-13 near ``m = 1``). The
+    amplitude is continuous and increasing in u (``am(u + 2K) = am(u) + π``). At ``m = 1``:
+    ``sn = tanh u``, ``cn = dn = sech u``, ``am = gd u`` (DLMF 22.5(ii)). NaN outside ``[0, 1]``.
+
+    Args:
+        u: argument, any shape broadcasting with ``m``.
+        m: parameter ``m = k²`` in ``[0, 1]``.
+
+    Returns:
+        ``(sn, cn, dn, am)``, each of the broadcast shape.
+    """
+    u, m = float_arrays(u, m)
+    return jacobi(u, m, 1 - m)
+
+
+def jacobi(
+    u: Float[Array, "*batch"], m: Float[Array, "*batch"], mc: Float[Array, "*batch"]
+) -> tuple[Array, Array, Array, Array]:
+    """``ellipj`` given both ``m`` and ``mc = 1 − m``: callers that know ``mc`` more accurately
+    than ``1 − m`` (near the separatrix of a free rigid body, ``mc ≪ 1``) keep its digits."""
+    return jacobi_with(landen(m, mc), u)
+
+
+def landen(m: Float[Array, "*batch"], mc: Float[Array, "*batch"]):
+    """The AGM data of parameter m for ``jacobi_with``: computed once, used for many u."""
+    at_one = mc == 0
+    valid = (m >= 0) & (mc >= 0)
+    bad = at_one | ~valid
+    m_agm = jnp.where(bad, 0.5, m)
+    mc_agm = jnp.where(bad, 0.5, mc)
+    return at_one, valid, m_agm, mc_agm, _agm(m_agm, mc_agm)
+
+
+def jacobi_with(landen_data, u: Float[Array, "*batch"]) -> tuple[Array, Array, Array, Array]:
+    """``(sn, cn, dn, am)(u | m)`` from ``landen(m, mc)``; u broadcasts with m."""
+    at_one, valid, m_agm, mc_agm, (a, c) = landen_data
+
+    def step(phi, ac):
+        a_i, c_i = ac
+        return (phi + jnp.arcsin(c_i * jnp.sin(phi) / a_i)) / 2, None
+
+    phi, _ = jax.lax.scan(step, 2.0**AGM_STEPS * a[-1] * u, (a, c), reverse=True)
+    sn, cn = jnp.sin(phi), jnp.cos(phi)
+    # 1 − m sn² written as (1 − m) + m cn²: no cancellation where sn² → 1 and m → 1.
+    dn = jnp.sqrt(mc_agm + m_agm * cn * cn)
+    sech = _sech(u)
+    sn = jnp.where(at_one, jnp.tanh(u), sn)
+    cn = jnp.where(at_one, sech, cn)
+    dn = jnp.where(at_one, sech, dn)
+    am = jnp.where(at_one, 2 * jnp.arctan(jnp.tanh(u / 2)), phi)
+    return tuple(jnp.where(valid, f, jnp.nan) for f in (sn, cn, dn, am))

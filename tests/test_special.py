@@ -1,0 +1,217 @@
+"""spinax.special: Jacobi elliptic functions and elliptic integrals against known values,
+scipy.special, quadrature and the DETEST B5 ODE; jit/vmap, gradients and float32."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+import scipy.integrate
+import scipy.special as sp
+
+from spinax import special
+
+ellipj = jax.jit(special.ellipj)
+ellipk = jax.jit(special.ellipk)
+ellipkinc = jax.jit(special.ellipkinc)
+ellippiinc = jax.jit(special.ellippiinc)
+ellippi = jax.jit(special.ellippi)
+
+
+def _parameters(rng, n):
+    """Parameters m over [0, 1 − 1e-9]: uniform, log-spaced towards 1 and the end points."""
+    return np.concatenate(
+        [rng.uniform(0, 1, n), 1 - 10 ** rng.uniform(-9, 0, n), [0.0, 1e-300, 1e-12, 1 - 1e-9]]
+    )
+
+
+# --- Jacobi elliptic functions ---
+
+
+def test_ellipj_matches_scipy(rng):
+    m = _parameters(rng, 1500)
+    u = rng.uniform(-100, 100, m.size)
+    sn, cn, dn, am = (np.asarray(f) for f in ellipj(u, m))
+    sn_ref, cn_ref, dn_ref, am_ref = sp.ellipj(u, m)
+    np.testing.assert_allclose(sn, sn_ref, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(cn, cn_ref, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(am, am_ref, rtol=1e-13, atol=1e-13)
+    # scipy's own dn (Cephes cos φ0/cos(φ1 − φ0)) errs by up to 6e-13 near m = 1 and 1.2e-13
+    # at (u, m) = (−94.02, 0.0603), where ours equals mpmath's to the last bit: the identity
+    # dn² = 1 − m + m cn² on scipy's cn is the oracle here, plus the mpmath values below.
+    np.testing.assert_allclose(dn, np.sqrt((1 - m) + m * cn_ref**2), rtol=0, atol=1e-13)
+    np.testing.assert_allclose(dn, dn_ref, rtol=0, atol=1e-12)
+
+
+def test_ellipj_known_values():
+    # 20-digit values from mpmath.ellipfun (dps = 40); the first is where scipy's dn errs 3.5e-13.
+    u = np.array([33.475561957367916, 99.12805314640318, 50.0, 7.5])
+    m = np.array([0.9999999966836806, 0.999999763582417, 0.5, 0.999999])
+    expected = np.array(
+        [
+            [-0.99999999999850088618, 1.7315390983636161036e-6, 5.7613519844923624289e-5],
+            [-0.99999999982602606584, -1.8653360777280983313e-5, 4.865855841894956688e-4],
+            [-0.99909910609881069582, -0.042437909851421856737, 0.70774323599472054872],
+            [0.99999961265413675842, 8.8016565284402612482e-4, 1.3321752143706659991e-3],
+        ]
+    )
+    sn, cn, dn, _ = ellipj(u, m)
+    np.testing.assert_allclose(np.stack([sn, cn, dn], -1), expected, rtol=2e-12, atol=1e-14)
+
+
+def test_ellipj_limits():
+    u = np.linspace(-40, 40, 81)
+    sn, cn, dn, am = ellipj(u, np.zeros_like(u))
+    np.testing.assert_allclose(
+        np.stack([sn, cn, dn, am]), [np.sin(u), np.cos(u), 1 + 0 * u, u], atol=1e-14
+    )
+    sn, cn, dn, am = ellipj(u, np.ones_like(u))
+    gd = 2 * np.arctan(np.tanh(u / 2))
+    sech = 1 / np.cosh(u)
+    np.testing.assert_allclose(np.stack([sn, cn, dn, am]), [np.tanh(u), sech, sech, gd], atol=1e-15)
+    outside = ellipj(np.array([1.0, 1.0]), np.array([-0.1, 1.1]))
+    assert np.all(np.isnan(np.asarray(outside)))
+
+
+def test_ellipj_detest_b5_ode():
+    """DETEST B5 (Hull et al. 1972): y' = (y2 y3, −y1 y3, −0.51 y1 y2), y(0) = (0, 1, 1) has
+    the solution (sn, cn, dn)(t | 0.51): an oracle independent of scipy.special."""
+
+    def rhs(t, y):
+        return [y[1] * y[2], -y[0] * y[2], -0.51 * y[0] * y[1]]
+
+    t = np.linspace(0, 20, 81)
+    sol = scipy.integrate.solve_ivp(
+        rhs, (0, 20), [0, 1, 1], "DOP853", t_eval=t, rtol=1e-13, atol=1e-13
+    )
+    sn, cn, dn, _ = ellipj(t, np.full_like(t, 0.51))
+    np.testing.assert_allclose(np.stack([sn, cn, dn]), sol.y, rtol=0, atol=1e-11)
+
+
+def test_ellipk_matches_scipy(rng):
+    m = np.concatenate([_parameters(rng, 500), -(10 ** rng.uniform(-3, 2, 50))])
+    np.testing.assert_allclose(ellipk(m), sp.ellipk(m), rtol=1e-14)
+    assert np.isinf(ellipk(np.array([1.0]))[0]) and np.isnan(ellipk(np.array([1.5]))[0])
+
+
+# --- Legendre and Carlson integrals ---
+
+
+def test_ellipkinc_matches_scipy(rng):
+    m = _parameters(rng, 1500)
+    phi = rng.uniform(-20, 20, m.size)
+    np.testing.assert_allclose(ellipkinc(phi, m), sp.ellipkinc(phi, m), rtol=1e-13, atol=1e-13)
+    at_one = np.array([-1.2, 0.3, 1.5])
+    np.testing.assert_allclose(
+        ellipkinc(at_one, np.ones(3)), np.arctanh(np.sin(at_one)), rtol=1e-14
+    )
+
+
+def test_carlson_match_scipy(rng):
+    x, y, z, p = (10 ** rng.uniform(-5, 3, 2000) for _ in range(4))
+    x[:100] = 0  # R(0, y, z): the complete integrals
+    np.testing.assert_allclose(special.elliprf(x, y, z), sp.elliprf(x, y, z), rtol=1e-14)
+    np.testing.assert_allclose(special.elliprj(x, y, z, p), sp.elliprj(x, y, z, p), rtol=1e-13)
+    np.testing.assert_allclose(special.elliprc(x, y), sp.elliprc(x, y), rtol=1e-14)
+    # Near-equal arguments take R_C's series branch.
+    near = y * (1 + rng.uniform(-1e-5, 1e-5, y.size))
+    np.testing.assert_allclose(special.elliprc(y, near), sp.elliprc(y, near), rtol=1e-15)
+
+
+def _pi_quad(n, phi, m):
+    integrand = lambda th: 1 / ((1 - n * np.sin(th) ** 2) * np.sqrt(1 - m * np.sin(th) ** 2))
+    return scipy.integrate.quad(integrand, 0, phi, epsabs=0, epsrel=1e-13, limit=500)[0]
+
+
+def test_ellippiinc_known_values_and_quadrature(rng):
+    # mpmath.ellippi (dps 40), DLMF convention, including amplitudes beyond π/2.
+    n = np.array([-3.0, 0.5, -40.0, 0.9])
+    phi = np.array([1.2, -0.8, 7.0, 2.0])
+    m = np.array([0.7, 0.3, 0.9, 0.99])
+    expected = [
+        0.77539440699219742979,
+        -0.91921186005692192743,
+        1.3392589163351319879,
+        37.809479899700824195,
+    ]
+    np.testing.assert_allclose(ellippiinc(n, phi, m), expected, rtol=1e-13)
+    n = -(10 ** rng.uniform(-2, 3, 12))
+    phi = rng.uniform(-12, 12, 12)
+    m = rng.uniform(0, 0.999, 12)
+    quad = [_pi_quad(*args) for args in zip(n, phi, m, strict=True)]
+    np.testing.assert_allclose(ellippiinc(n, phi, m), quad, rtol=1e-12)
+    complete = [_pi_quad(a, np.pi / 2, b) for a, b in zip(n, m, strict=True)]
+    np.testing.assert_allclose(ellippi(n, m), complete, rtol=1e-12)
+
+
+def test_legendre_integrals_continuous_across_half_periods():
+    m = np.full(4, 0.8)
+    n = np.full(4, -2.0)
+    for k in (1, -3):
+        edge = k * np.pi / 2
+        phi = edge + np.array([-1e-9, 1e-9, -1e-12, 1e-12])
+        for f in (lambda p: ellipkinc(p, m), lambda p: ellippiinc(n, p, m)):
+            values = np.asarray(f(phi))
+            assert abs(values[0] - values[1]) < 5e-9 and abs(values[2] - values[3]) < 5e-12
+
+
+# --- jit, vmap, gradients, float32 ---
+
+
+def test_vmap_equals_batched_call(rng):
+    u, m = rng.uniform(-5, 5, 7), rng.uniform(0, 1, 7)
+    mapped = jax.vmap(special.ellipj)(u, m)
+    for a, b in zip(mapped, ellipj(u, m), strict=True):
+        np.testing.assert_array_equal(a, b)
+    phi = rng.uniform(-5, 5, 7)
+    np.testing.assert_allclose(
+        jax.vmap(special.ellippiinc)(-m, phi, m), ellippiinc(-m, phi, m), rtol=1e-15
+    )
+
+
+def test_ellipj_derivatives(rng):
+    """d/du (sn, cn, dn, am) = (cn dn, −sn dn, −m sn cn, dn) (DLMF 22.13.1–3); d/dm against
+    central differences; finite at m = 0 and m = 1."""
+    u = np.concatenate([rng.uniform(-30, 30, 10), [0.0, 3.0, 3.0]])
+    m = np.concatenate([rng.uniform(0.01, 0.99, 10), [0.5, 0.0, 1.0]])
+    jac_u = jax.jit(jax.vmap(jax.jacfwd(special.ellipj, argnums=0)))
+    jac_m = jax.jit(jax.vmap(jax.jacrev(special.ellipj, argnums=1)))
+    sn, cn, dn, _ = ellipj(u, m)
+    expected = np.stack([cn * dn, -sn * dn, -m * sn * cn, dn])
+    np.testing.assert_allclose(np.stack(jac_u(u, m)), expected, atol=1e-12)
+    dm = np.stack(jac_m(u, m))
+    assert np.all(np.isfinite(dm[:, :-1])), "finite d/dm for m in [0, 1)"
+    h = 1e-6
+    fd = (np.stack(ellipj(u, m + h)) - np.stack(ellipj(u, m - h))) / (2 * h)
+    np.testing.assert_allclose(dm[:, :10], fd[:, :10], rtol=1e-6, atol=1e-6)
+
+
+def test_integral_derivatives_in_amplitude(rng):
+    phi = rng.uniform(-8, 8, 9)
+    m = rng.uniform(0, 0.99, 9)
+    n = -rng.uniform(0, 20, 9)
+    s2 = np.sin(phi) ** 2
+    d_f = jax.jit(jax.vmap(jax.grad(special.ellipkinc)))(phi, m)
+    d_pi = jax.jit(jax.vmap(jax.grad(special.ellippiinc, argnums=1)))(n, phi, m)
+    np.testing.assert_allclose(d_f, 1 / np.sqrt(1 - m * s2), rtol=1e-12)
+    np.testing.assert_allclose(d_pi, 1 / ((1 - n * s2) * np.sqrt(1 - m * s2)), rtol=1e-12)
+
+
+def test_float32(rng):
+    u = rng.uniform(-20, 20, 50).astype(np.float32)
+    m = rng.uniform(0, 0.99, 50).astype(np.float32)
+    out = ellipj(u, m)
+    assert all(f.dtype == jnp.float32 for f in out)
+    ref = sp.ellipj(u.astype(np.float64), m.astype(np.float64))
+    np.testing.assert_allclose(np.stack(out[:3]), np.stack(ref[:3]), atol=2e-5)
+    phi = rng.uniform(-5, 5, 50).astype(np.float32)
+    f = ellipkinc(phi, m)
+    assert f.dtype == jnp.float32
+    np.testing.assert_allclose(
+        f, sp.ellipkinc(phi.astype(np.float64), m.astype(np.float64)), rtol=2e-6
+    )
+
+
+@pytest.mark.parametrize("fn", [special.elliprf, special.elliprc])
+def test_integer_arguments_become_float(fn):
+    args = (1, 2, 3)[: 3 if fn is special.elliprf else 2]
+    assert jnp.issubdtype(fn(*args).dtype, jnp.floating)
