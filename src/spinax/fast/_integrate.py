@@ -1,0 +1,209 @@
+"""``integrate_fixed``: fixed-step batched integration without diffrax's per-step machinery."""
+
+import functools
+import math
+from typing import Any
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jax import lax
+from jaxtyping import Array, ArrayLike, Float, Real
+
+from ..models import RigidBody, State
+from ._schemes import no_squish_step, rk4_step
+from ._soa import join_state, moments, split_state
+from ._torque import soa_torque
+
+METHODS = ("rk4", "no_squish")
+
+# XLA:CPU's classic loop emitter vectorises RK4's long elementwise fusions better than the
+# newer fusion emitters, and AVX-512 machines gain from 512-bit vectors: together about 2× on
+# the throughput scene (docs/benchmarks.md). NO_SQUISH's selects (in ``sincos``) vectorise only
+# with the new emitters, so it keeps the defaults. Options apply only when this jit is the
+# outermost one (inside a caller's jit the caller's options rule).
+_CPU_OPTIONS = {
+    "rk4": {"xla_cpu_use_fusion_emitters": False, "xla_cpu_prefer_vector_width": 512},
+    "no_squish": None,
+}
+
+
+def integrate_fixed(
+    body: RigidBody,
+    state0: State,
+    t0: Real[ArrayLike, ""],
+    t1: Real[ArrayLike, ""],
+    dt: Real[ArrayLike, ""],
+    *,
+    method: str = "rk4",
+    saveat_ts: Real[ArrayLike, " S"] | None = None,
+    args: Any = None,
+) -> tuple[Float[Array, " S"], State]:
+    """Integrate a batch of rigid bodies with a constant step, fast.
+
+    The same schemes as the general path, step for step: ``method="rk4"`` is
+    ``spinax.Renormalise(spinax.solvers.RK4())`` (classical RK4 on ``(q, ω)``, then
+    ``q ← q/|q|``; four torque evaluations per step) and ``method="no_squish"`` is
+    ``spinax.solvers.NoSquish()`` (Miller et al. 2002; one torque evaluation per step).
+    The state is held as seven ``(M,)`` arrays (structure of arrays), stepped by one
+    ``lax.fori_loop`` per saved interval, and only the states at ``saveat_ts`` (default: ``t1``)
+    are kept. Differentiable in every array of ``body``, ``state0`` and ``args`` (reverse mode
+    stores each step's state; for long runs use ``spinax.integrate`` with checkpointing).
+
+    Args:
+        body: the rigid body (batch); its inertia must have a principal body frame.
+        state0: initial state, batch shape ``B``.
+        t0, t1: start and end time, concrete numbers (the step count is static).
+        dt: the step, with the sign of ``t1 − t0``; ``(t1 − t0)/dt`` must be a whole number.
+        method: ``"rk4"`` or ``"no_squish"``.
+        saveat_ts: increasing (or, backwards, decreasing) save times on the step grid
+            ``t0 + k dt`` and equally spaced; default ``[t1]``.
+        args: passed to the torque law.
+
+    Returns:
+        ``(ts, states)``: ``ts`` of shape ``(S,)`` and a ``State`` with leading time axis,
+        ``q (S, *B, 4)``, ``omega (S, *B, 3)`` (as ``diffrax.Solution.ts`` / ``.ys``).
+
+    Raises:
+        ValueError: unknown method, non-principal inertia, times that are not concrete,
+            a step that does not divide the span, or save times off the grid.
+    """
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}; got {method!r}")
+    if not isinstance(body, RigidBody):
+        raise ValueError(f"body must be a spinax.RigidBody; got {type(body).__name__}")
+    if not isinstance(state0, State):
+        raise ValueError(f"state0 must be a spinax.State; got {type(state0).__name__}")
+    t0_, t1_, dt_ = (_concrete(x, name) for x, name in ((t0, "t0"), (t1, "t1"), (dt, "dt")))
+    n_steps = _steps(t1_ - t0_, dt_, "t1 − t0")
+    ts = np.asarray([t1_] if saveat_ts is None else _concrete_array(saveat_ts), dtype=float)
+    first, every = _save_grid(ts, t0_, dt_, n_steps)
+    dynamic, static = eqx.partition((body, args), eqx.is_array)
+    q, omega = split_state(state0)
+    times = jnp.asarray([t0_, t1_, _clip_floor(t1_, dt_), dt_], dtype=float)
+    inputs = (dynamic, q, omega, times)
+    config = dict(
+        static=static, method=method, batch_shape=state0.batch_shape,
+        first=first, every=every, count=len(ts),
+    )  # fmt: skip
+    try:
+        q, omega = _compiled(jax.default_backend(), method)(*inputs, **config)
+    except ValueError as error:
+        # Under a transformation (grad, vmap) or inside a caller's jit, jax refuses compiler
+        # options; the outermost compilation then decides them.
+        if "compiler_options" not in str(error):
+            raise
+        q, omega = _compiled("traced", method)(*inputs, **config)
+    return jnp.asarray(ts, dtype=float), join_state(q, omega, state0.batch_shape)
+
+
+def _clip_floor(t1: float, dt: float) -> float:
+    """100 ulps before ``t1`` (towards ``t0``): a step ending past it ends at ``t1`` (diffrax)."""
+    floor = np.asarray(t1, dtype=jnp.result_type(float))
+    for _ in range(100):
+        floor = np.nextafter(floor, -np.inf if dt > 0 else np.inf)
+    return float(floor)
+
+
+def _concrete(x, name: str) -> float:
+    try:
+        return float(x)
+    except (TypeError, jax.errors.ConcretizationTypeError) as error:
+        raise ValueError(
+            f"integrate_fixed: {name} must be a concrete number (the number of steps is "
+            "static); pass it as a Python float or mark it static in your jit"
+        ) from error
+
+
+def _concrete_array(x) -> np.ndarray:
+    try:
+        return np.asarray(x, dtype=float).reshape(-1)
+    except (TypeError, jax.errors.ConcretizationTypeError) as error:
+        raise ValueError("integrate_fixed: saveat_ts must be concrete") from error
+
+
+def _steps(span: float, dt: float, what: str) -> int:
+    """The whole number of steps ``span / dt`` (to 1e-9 relative), or ValueError."""
+    if not (math.isfinite(dt) and dt != 0):
+        raise ValueError(f"integrate_fixed: dt must be finite and non-zero; got {dt}")
+    ratio = span / dt
+    steps = round(ratio)
+    if steps < 0 or abs(ratio - steps) > 1e-9 * max(1.0, abs(ratio)):
+        raise ValueError(
+            f"integrate_fixed: {what} = {span} must be a whole, non-negative number of steps "
+            f"dt = {dt} (got {ratio} steps); use spinax.integrate for other spans"
+        )
+    return steps
+
+
+def _save_grid(ts: np.ndarray, t0: float, dt: float, n_steps: int) -> tuple[int, int]:
+    """Steps before the first save and between saves (save times equally spaced on the grid)."""
+    ks = [_steps(t - t0, dt, "a save time − t0") for t in ts]
+    if ks[-1] > n_steps:
+        raise ValueError(f"integrate_fixed: save times must lie in [t0, t1]; got {ts}")
+    gaps = set(np.diff(ks).tolist())
+    if len(gaps) > 1 or (gaps and min(gaps) <= 0):
+        raise ValueError(
+            "integrate_fixed: saveat_ts must be equally spaced and increasing along the step "
+            f"grid; got steps {ks}"
+        )
+    return ks[0], (gaps.pop() if gaps else 0)
+
+
+@functools.cache
+def _compiled(platform: str, method: str):
+    options = _CPU_OPTIONS[method] if platform == "cpu" else None
+    return jax.jit(
+        _run,
+        static_argnames=("static", "method", "batch_shape", "first", "every", "count"),
+        compiler_options=options,
+    )
+
+
+def _run(dynamic, q, omega, times, *, static, method, batch_shape, first, every, count):
+    body, args = eqx.combine(dynamic, static)
+    dtype = omega[0].dtype
+    t0, t1, t1_floor, dt = times[0], times[1], times[2], times[3]
+    inertia = moments(body, batch_shape, dtype)
+    torque = soa_torque(body, inertia, batch_shape, dtype, args)
+
+    def next_time(t):
+        # diffrax's ConstantStepSize and clipping to t1: the step is t_next − t, not dt, so
+        # that both paths take bit-identical steps.
+        t_next = t + dt
+        t_next = jnp.where(t_next * jnp.sign(dt) > t1_floor * jnp.sign(dt), t1, t_next)
+        return t_next
+
+    if method == "rk4":
+
+        def step(_, carry):
+            t, q, omega = carry
+            t_next = next_time(t)
+            q, omega = rk4_step(torque, inertia, t, t_next, q, omega)
+            return t_next, q, omega
+
+        carry = (t0, q, omega)
+    else:
+
+        def step(_, carry):
+            t, q, omega, tau = carry
+            t_next = next_time(t)
+            q, omega, tau = no_squish_step(torque, inertia, t, t_next, q, omega, tau)
+            return t_next, q, omega, tau
+
+        carry = (t0, q, omega, torque(t0, q, omega))
+
+    advance = lambda carry, steps: lax.fori_loop(0, steps, step, carry)
+    carry = advance(carry, first)
+    saved = [(carry[1], carry[2])]
+    if count > 1:
+
+        def segment(carry, _):
+            carry = advance(carry, every)
+            return carry, (carry[1], carry[2])
+
+        _, rest = lax.scan(segment, carry, length=count - 1)
+        saved = jax.tree.map(lambda a, b: jnp.concatenate([a[None], b]), saved[0], rest)
+        return saved
+    return jax.tree.map(lambda a: a[None], saved[0])

@@ -1,0 +1,161 @@
+"""Structure-of-arrays rigid-body algebra: one ``(M,)`` array per component.
+
+The fast path keeps a batch of M bodies as seven flat arrays (q0, q1, q2, q3, ω1, ω2, ω3)
+instead of ``(M, 4)`` and ``(M, 3)``: XLA on CPU then emits loops with unit stride over the
+bodies that vectorise, where the interleaved layout needs gathers (measured in
+docs/benchmarks.md; performance.md). Each function here is the component form of its
+``spinax.quaternion`` / ``spinax.models`` counterpart, with the same operations in the same
+order so that both paths round alike. Parameters are either scalars (shared by the batch)
+or ``(M,)`` arrays.
+"""
+
+import math
+
+import jax.numpy as jnp
+from jax import lax
+from jaxtyping import Array, ArrayLike, Float
+
+from ..models import AbstractDiagonalInertia, RigidBody, State
+
+Quat = tuple[Array, Array, Array, Array]
+Vec = tuple[Array, Array, Array]
+
+
+def components(
+    x: Float[ArrayLike, "*shape n"], batch_shape: tuple[int, ...], n: int, dtype
+) -> tuple[Array, ...]:
+    """Split a parameter over its last axis into ``n`` scalars (unbatched) or ``(M,)`` arrays.
+
+    A parameter of shape ``()`` or ``(n,)`` is shared by every body and stays scalar (no
+    per-step memory traffic); one with batch axes is broadcast to ``batch_shape + (n,)`` and
+    flattened to ``(M, n)``, as the general path broadcasts it against the state.
+    """
+    x = jnp.asarray(x).astype(dtype)
+    if x.ndim <= 1:
+        x = jnp.broadcast_to(x, (n,))
+        return tuple(x[i] for i in range(n))
+    x = jnp.broadcast_to(x, (*batch_shape, n)).reshape(-1, n)
+    return tuple(x[:, i] for i in range(n))
+
+
+def split_state(state: State) -> tuple[Quat, Vec]:
+    """``State`` with batch shape ``B`` to flat ``(M,)`` components, ``M = prod(B)``."""
+    q = state.q.reshape(-1, 4)
+    omega = state.omega.reshape(-1, 3)
+    return tuple(q[:, i] for i in range(4)), tuple(omega[:, i] for i in range(3))
+
+
+def join_state(q: Quat, omega: Vec, batch_shape: tuple[int, ...]) -> State:
+    """Inverse of ``split_state`` (with any leading axes the components carry, e.g. time)."""
+    lead = q[0].shape[:-1]
+    return State(
+        jnp.stack(q, axis=-1).reshape(*lead, *batch_shape, 4),
+        jnp.stack(omega, axis=-1).reshape(*lead, *batch_shape, 3),
+    )
+
+
+def moments(body: RigidBody, batch_shape: tuple[int, ...], dtype) -> Vec:
+    """Principal moments ``(I1, I2, I3)`` of a body whose frame is principal.
+
+    Raises:
+        ValueError: for an ``InertiaTensor`` (its body frame need not be principal).
+    """
+    if not isinstance(body.inertia, AbstractDiagonalInertia):
+        raise ValueError(
+            "spinax.fast needs an inertia model with a principal body frame (Sphere, "
+            f"SymmetricTop, PrincipalMoments); got {type(body.inertia).__name__}: use "
+            "spinax.integrate, or rotate the body frame to principal axes first"
+        )
+    return components(body.inertia.diagonal(), batch_shape, 3, dtype)
+
+
+def cross(a: Vec, b: Vec) -> Vec:
+    """``a × b`` (as ``spinax._math.cross``)."""
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def multiply(a: Quat, b: Quat) -> Quat:
+    """Hamilton product ``a ⊗ b`` (as ``spinax.quaternion.multiply``)."""
+    av, bv = a[1:], b[1:]
+    scalar = a[0] * b[0] - (av[0] * bv[0] + av[1] * bv[1] + av[2] * bv[2])
+    c = cross(av, bv)
+    return (scalar, *(a[0] * bv[i] + b[0] * av[i] + c[i] for i in range(3)))
+
+
+def conjugate(q: Quat) -> Quat:
+    """``q* = (q0, −q1, −q2, −q3)``."""
+    return (q[0], -q[1], -q[2], -q[3])
+
+
+def kinematics(q: Quat, omega: Vec) -> Quat:
+    """``q̇ = ½ q ⊗ [0, ω^B]`` (as ``spinax.quaternion.kinematics``)."""
+    qv = q[1:]
+    scalar = -(qv[0] * omega[0] + qv[1] * omega[1] + qv[2] * omega[2])
+    c = cross(qv, omega)
+    return (0.5 * scalar, *(0.5 * (q[0] * omega[i] + c[i]) for i in range(3)))
+
+
+def rotate(q: Quat, v: Vec) -> Vec:
+    """``v^G = q v^B q*`` as ``v + q0 t + u × t``, ``t = 2 u × v`` (as ``quaternion.rotate``)."""
+    u = q[1:]
+    t = tuple(2 * x for x in cross(u, v))
+    c = cross(u, t)
+    return tuple(v[i] + q[0] * t[i] + c[i] for i in range(3))
+
+
+def euler_equations(moments: Vec, omega: Vec, torque: Vec | None) -> Vec:
+    """``ω̇^B = I⁻¹ (T^B − ω × I ω)`` for principal moments; ``torque=None`` means zero."""
+    gyro = cross(omega, tuple(m * w for m, w in zip(moments, omega, strict=True)))
+    inverse = tuple(1 / m for m in moments)
+    if torque is None:
+        return tuple(-g * r for g, r in zip(gyro, inverse, strict=True))
+    return tuple((t - g) * r for t, g, r in zip(torque, gyro, inverse, strict=True))
+
+
+def normalise(q: Quat) -> Quat:
+    """``q / |q|`` as ``q · rsqrt(q·q)`` (``spinax.Renormalise``'s projection, to 1 ulp).
+
+    No ``jnp.where`` guard for ``q = 0`` (a state never reaches it): a select keeps XLA:CPU's
+    classic emitter from vectorising the fused step, and a multiply by one ``rsqrt`` keeps the
+    four components in one fusion; together 2–3× on the throughput scene.
+    """
+    scale = lax.rsqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    return tuple(x * scale for x in q)
+
+
+# π/2 as a 33-bit head (so that n·head is exact for |n| < 2²⁰) and the rest (Cody & Waite,
+# "Software Manual for the Elementary Functions", 1980): r = x − n π/2 to ~1e-27 absolute.
+_PI_2_HEAD = 1.5707963267341256
+_PI_2_TAIL = 6.077100506506192e-11
+# Taylor coefficients of (sin r − r)/r³ and (cos r − 1)/r² in z = r², exact to 1e-19 on |r| ≤ π/4.
+_SIN = tuple((-1) ** k / math.factorial(2 * k + 1) for k in range(1, 9))
+_COS = tuple((-1) ** k / math.factorial(2 * k) for k in range(1, 10))
+
+
+def _horner(z: Array, coefficients: tuple[float, ...]) -> Array:
+    acc = coefficients[-1]
+    for c in coefficients[-2::-1]:
+        acc = c + z * acc
+    return acc
+
+
+def sincos(x: Array) -> tuple[Array, Array]:
+    """``(sin x, cos x)`` by arithmetic XLA vectorises (1 ulp absolute in float64).
+
+    XLA:CPU calls scalar libm for float64 ``sin``/``cos``; NO_SQUISH needs five pairs per body
+    and step, which then dominate its cost. Here: reduction to ``r ∈ [−π/4, π/4]`` with
+    ``x = n π/2 + r``, Taylor polynomials in ``r²``, and the quadrant ``n mod 4`` by selects.
+    Gradients are those of the polynomials (``cos``, ``−sin`` to round-off). float32 keeps
+    ``jnp.sin``/``jnp.cos``, which XLA already vectorises.
+    """
+    if x.dtype != jnp.float64:
+        return jnp.sin(x), jnp.cos(x)
+    n = jnp.round(x * (2 / math.pi))
+    r = (x - n * _PI_2_HEAD) - n * _PI_2_TAIL
+    z = r * r
+    s = r + r * z * _horner(z, _SIN)
+    c = 1 + z * _horner(z, _COS)
+    quadrant = n.astype(jnp.int64) & 3
+    sin = jnp.where(quadrant == 0, s, jnp.where(quadrant == 1, c, jnp.where(quadrant == 2, -s, -c)))
+    cos = jnp.where(quadrant == 0, c, jnp.where(quadrant == 1, -s, jnp.where(quadrant == 2, -c, s)))
+    return sin, cos
