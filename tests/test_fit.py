@@ -27,11 +27,15 @@ from spinax.fit import (
     PositiveMoments,
     Simulation,
     fit,
+    identifiability,
     predict,
 )
 
 T = jnp.linspace(0.0, 5.0, 200)
 FIT = dict(solver=dfx.Dopri8(), stepsize_controller=dfx.ConstantStepSize(), dt0=5.0 / 199)
+# The default tier fits the whole horizon directly (stages=1), enough from these starts; the
+# 256-body test uses the default polish (direct and continuation, the better kept).
+DIRECT = dict(stages=1, progress=False)
 REFERENCE = Simulation(
     solver=dfx.Dopri8(), stepsize_controller=dfx.PIDController(rtol=1e-12, atol=1e-12)
 )
@@ -107,7 +111,8 @@ def scenes():
 
 @pytest.fixture(scope="module")
 def principal_batch(scenes):
-    """One PositiveMoments fit of rows 0..17 plus N_TRIALS noisy copies of row 0."""
+    """One PositiveMoments fit of rows 0..17, N_TRIALS noisy copies of row 0, and a last body
+    whose guess is NaN (it must not disturb the others)."""
     rows = slice(0, N_BATCH + 2)
     moments = np.diagonal(scenes["tensors"][rows], axis1=1, axis2=2)
     clean = scenes["q"][rows]
@@ -115,17 +120,20 @@ def principal_batch(scenes):
 
     def stack(x):
         x = x[rows]
-        return np.concatenate([x, np.repeat(x[:1], N_TRIALS, axis=0)])
+        return np.concatenate([x, np.repeat(x[:1], N_TRIALS + 1, axis=0)])
 
     starts = moments * OFF
     # The torque-free body starts 30% off in a direction that keeps the order of its moments:
     # from MOMENTS * OFF (I2 > I3) Levenberg-Marquardt stops in a local minimum (loss 0.6).
     starts[1] = MOMENTS * np.array([1.3, 0.7, 1.3])
-    start = PositiveMoments.from_inertia(stack(starts))
+    log_starts = np.log(stack(starts))
+    log_starts[-1] = np.nan
+    start = PositiveMoments(log_starts)
     model = _model(start, stack(scenes["torques"]), stack(scenes["q0"]), stack(scenes["omega0"]))
-    data = Observations(T, np.concatenate([clean, noisy]))
+    data = Observations(T, np.concatenate([clean, noisy, clean[:1]]))
     began = time.perf_counter()
-    result = fit(model, data, steps=0, noise=NOISE, progress=False, **FIT)
+    with pytest.warns(RuntimeWarning, match=rf"not finite for bodies \[{N_BATCH + 2 + N_TRIALS}\]"):
+        result = fit(model, data, steps=0, noise=NOISE, **DIRECT, **FIT)
     jax.block_until_ready(result.model)
     wall = time.perf_counter() - began
     print(f"\nPositiveMoments batch of {data.q.shape[0]} bodies: fit incl. compile {wall:.1f} s")
@@ -169,7 +177,7 @@ def test_batch_recovers_every_body(principal_batch):
 
 def test_noise_standard_errors_cover_and_match_spread(principal_batch):
     result, _, _ = principal_batch
-    rows = slice(N_BATCH + 2, None)
+    rows = slice(N_BATCH + 2, -1)
     fitted = np.asarray(result.model.inertia.diagonal()[rows])
     report = result.diagnostics.identifiability
     errors = np.asarray(report.standard_errors[rows])
@@ -183,19 +191,35 @@ def test_noise_standard_errors_cover_and_match_spread(principal_batch):
     assert loss.mean() == pytest.approx(3 * NOISE**2, rel=0.05)
 
 
+def test_a_bad_body_leaves_the_others_alone(principal_batch):
+    result, _, _ = principal_batch
+    assert np.isnan(float(result.diagnostics.loss[-1]))
+    assert int(result.diagnostics.polish_steps[-1]) == 1  # stopped at its first evaluation
+    assert np.isfinite(np.asarray(result.diagnostics.loss[:-1])).all()
+
+
 def test_physical_moments_recovery(scenes):
     start = PhysicalMoments.from_inertia(MOMENTS * OFF)
     model = _model(start, TORQUE, Q0, OMEGA0)
-    result = fit(model, Observations(T, scenes["q"][0]), steps=0, progress=False, **FIT)
+    data = Observations(T, scenes["q"][0])
+    result = fit(model, data, steps=0, **DIRECT, **FIT)
     np.testing.assert_allclose(result.model.inertia.diagonal(), MOMENTS, rtol=1e-6)
-    assert result.diagnostics.identifiability.rank == 3
     assert isinstance(result.model.inertia, PhysicalMoments)
+    fitted = result.diagnostics.identifiability
+    assert fitted.rank == 3 and fitted.noise_estimated
+    # The public report at the fitted model, for a stated σ: standard errors scale with σ.
+    stated = identifiability(result.model, data, noise=0.01, simulation=Simulation(**FIT))
+    assert not stated.noise_estimated and float(stated.noise) == 0.01
+    np.testing.assert_allclose(stated.values, MOMENTS, rtol=1e-6)
+    np.testing.assert_allclose(
+        stated.standard_errors / 0.01, fitted.standard_errors / fitted.noise, rtol=1e-6
+    )
 
 
 def test_physical_tensor_recovery(scenes):
     start = PhysicalTensor.from_inertia(np.diag(np.diagonal(TENSOR) * OFF))
     model = _model(start, TORQUE, scenes["q0"][-1], OMEGA0)
-    result = fit(model, Observations(T, scenes["q"][-1]), steps=0, progress=False, **FIT)
+    result = fit(model, Observations(T, scenes["q"][-1]), steps=0, **DIRECT, **FIT)
     fitted = np.asarray(result.model.inertia.tensor())
     np.testing.assert_allclose(fitted, TENSOR, atol=1e-5 * np.abs(TENSOR).max())
     report = result.diagnostics.identifiability
@@ -213,7 +237,8 @@ def test_known_torque_recovered_with_known_inertia(scenes, capsys):
         fit_inertia=False,
         fit_torque=True,
     )
-    result = fit(model, Observations(T, scenes["q"][0]), optimizer=ADAM, steps=15, **FIT)
+    data = Observations(T, scenes["q"][0])
+    result = fit(model, data, optimizer=ADAM, steps=15, stages=1, **FIT)
     np.testing.assert_allclose(result.model.torque.value, TORQUE, atol=1e-6 * np.abs(TORQUE).max())
     history = np.asarray(result.loss_history)
     assert history.shape == (15,) and history[-1] < 0.5 * history[0]
@@ -243,6 +268,33 @@ def test_fit_rejects_bad_arguments(scenes):
         fit(frozen, data)
 
 
+def test_free_selects_the_fitted_torque_fields():
+    torque = spinax.Damping(0.3) + spinax.Gravity(2.0, [0.0, 0.0, 0.1])
+    every = Model(
+        PositiveMoments.from_inertia(MOMENTS), torque, q0=Q0, omega0=OMEGA0, fit_torque=True
+    )
+    free = jax.tree.leaves(eqx.filter(every, every.free()))
+    assert len(free) == 1 + 4  # log moments; damping c, gravity mass, offset, g
+    offset_only = Model(
+        PositiveMoments.from_inertia(MOMENTS),
+        torque,
+        q0=Q0,
+        omega0=OMEGA0,
+        fit_inertia=False,
+        fit_torque=lambda t: t.torques[1].offset,
+        fit_initial_omega=True,
+    )
+    free = eqx.filter(offset_only, offset_only.free())
+    np.testing.assert_array_equal(free.torque.torques[1].offset, [0.0, 0.0, 0.1])
+    assert free.torque.torques[1].mass is None and free.inertia.log_moments is None
+    np.testing.assert_array_equal(free.omega0, OMEGA0)
+    # Joint scale: I → 2I and the fitted offset → 2·offset; the held mass stays.
+    scaled = offset_only.scaled(2.0, torque=True)
+    np.testing.assert_allclose(scaled.inertia.diagonal(), 2 * MOMENTS)
+    np.testing.assert_allclose(scaled.torque.torques[1].offset, [0.0, 0.0, 0.2])
+    assert float(scaled.torque.torques[1].mass) == 2.0
+
+
 @pytest.mark.slow
 def test_batch_of_256_bodies():
     rng = np.random.default_rng(256)
@@ -269,7 +321,7 @@ def test_noise_50_trials(scenes):
     model = _model(
         PositiveMoments.from_inertia(rep(MOMENTS * OFF)), rep(TORQUE), rep(Q0), rep(OMEGA0)
     )
-    result = fit(model, Observations(T, noisy), steps=0, noise=NOISE, progress=False, **FIT)
+    result = fit(model, Observations(T, noisy), steps=0, noise=NOISE, **DIRECT, **FIT)
     fitted = np.asarray(result.model.inertia.diagonal())
     errors = np.asarray(result.diagnostics.identifiability.standard_errors)
     covered = np.all(np.abs(fitted - MOMENTS) <= 3 * errors, axis=1)

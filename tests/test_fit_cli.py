@@ -3,7 +3,6 @@
 import re
 import sys
 
-import diffrax as dfx
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -23,7 +22,8 @@ def trajectory(tmp_path_factory):
     truth = Model(
         PositiveMoments.from_inertia(MOMENTS), q0=q0 / np.linalg.norm(q0), omega0=[0.7, -1.2, 0.9]
     )
-    reference = Simulation(stepsize_controller=dfx.PIDController(rtol=1e-12, atol=1e-12))
+    # The default simulation (adaptive Dopri8, rtol 1e-10): the plot's prediction reuses it.
+    reference = Simulation()
     path = tmp_path_factory.mktemp("fit_cli") / "tumbling.csv"
     save_trajectory(path, t, np.asarray(predict(truth, jnp.asarray(t), reference).q))
     return path

@@ -36,7 +36,7 @@ class Diagnostics(eqx.Module):
     Attributes:
         initial_loss: loss of the starting model.
         loss: loss of the fitted model.
-        polish_steps: Levenberg-Marquardt steps taken (0 without a polish).
+        polish_steps: Levenberg-Marquardt iterations (Jacobian evaluations) over all stages.
         polish_converged: whether the polish met its tolerances within its step budget.
         identifiability: Fisher information, rank, scale degeneracy and standard errors.
     """
@@ -71,23 +71,65 @@ def _optimiser_step(free, fixed, opt_state, data, loss, simulation, optimizer, b
     return eqx.apply_updates(free, updates), opt_state, values
 
 
+def _polish(evaluate, theta, data, stages, max_steps, xtol):
+    """Levenberg-Marquardt directly on the whole horizon and, with ``stages = K > 1``, also by
+    continuation over growing horizons; the result with the lower full-horizon cost is kept.
+
+    Continuation: stage k fits the observations up to ``t0 + (k/K)(t_end − t0)``, starting where
+    stage k−1 ended. Over a short horizon the predicted orientations stay close to the data,
+    where the loss is nearly quadratic in the parameters; the full horizon alone has local
+    minima (orientation errors that wrap around). Neither route always wins (measured from
+    30%-off starts: direct alone missed 14 of 256 random bodies, continuation with K = 4 none
+    of those but 1 of another 16 that direct fitted), hence both. The direct pass is stage 0
+    of one loop, so the solve is traced once.
+    """
+    r_shape, j_shape = jax.eval_shape(evaluate, theta)
+    per_observation = r_shape.shape[0] // data.t.shape[-1]
+    t = data.t
+    dtype = theta.dtype
+    start = theta
+
+    def full_cost(r):
+        return jnp.where(jnp.all(jnp.isfinite(r)), jnp.sum(r * r), jnp.inf)
+
+    def stage(k, carry):
+        best, current, r0, steps = carry
+        horizon = t[0] + (t[-1] - t[0]) * k / stages
+        horizon = jnp.where((k == 0) | (k == stages), jnp.inf, horizon)
+        rows = jnp.repeat(t <= horizon, per_observation).astype(dtype)
+        origin = jnp.where(k <= 1, start, current)
+        theta, r, jac, r_start, taken, converged = levenberg_marquardt(
+            evaluate, origin, rows, max_steps=max_steps, xtol=xtol
+        )
+        r0 = jnp.where(k == 0, r_start, r0)
+        finished = (theta, r, jac, converged)
+        better = ((k == 0) | (k == stages)) & (full_cost(r) < full_cost(best[1]))
+        best = jax.tree.map(lambda new, old: jnp.where(better, new, old), finished, best)
+        return best, theta, r0, steps + taken
+
+    nan_r = jnp.full(r_shape.shape, jnp.nan, dtype)
+    nan_j = jnp.full(j_shape.shape, jnp.nan, dtype)
+    init = ((theta, nan_r, nan_j, jnp.asarray(False)), theta, nan_r, jnp.zeros((), int))
+    passes = 1 if stages == 1 else stages + 1
+    (theta, r, jac, converged), _, r0, steps = jax.lax.fori_loop(0, passes, stage, init)
+    return theta, r, jac, r0, steps, converged
+
+
 def _finish_one(free, fixed, data, loss, simulation, reference_trace, config):
-    polish, max_steps, xtol, noise, rank_rtol, scale_tolerance = config
+    stages, max_steps, xtol, noise, rank_rtol, scale_tolerance = config
     theta, unravel = ravel_pytree(free)
     evaluate = residuals_and_jacobian(unravel, fixed, data, loss, simulation)
-    if polish:
-        theta, r, jac, cost0, steps, converged = levenberg_marquardt(
-            evaluate, theta, max_steps=max_steps, xtol=xtol
+    if stages:
+        theta, r, jac, r0, steps, converged = _polish(
+            evaluate, theta, data, stages, max_steps, xtol
         )
-        initial = loss.reduce(jnp.sqrt(2 * cost0), data)  # |r0|² = 2 cost0
     else:
         r, jac = evaluate(theta)
-        initial = loss.reduce(r, data)
-        steps, converged = jnp.zeros((), int), jnp.asarray(False)
+        r0, steps, converged = r, jnp.zeros((), int), jnp.asarray(False)
     theta, report = _analyse(
         theta, unravel, fixed, r, jac, data, noise, rank_rtol, scale_tolerance, reference_trace
     )
-    return unravel(theta), initial, loss.reduce(r, data), steps, converged, report
+    return unravel(theta), loss.reduce(r0, data), loss.reduce(r, data), steps, converged, report
 
 
 @eqx.filter_jit
@@ -117,6 +159,7 @@ def fit(
     optimizer: optax.GradientTransformation = DEFAULT_OPTIMIZER,
     steps: int = 200,
     polish: bool = True,
+    stages: int = 4,
     polish_steps: int = 50,
     xtol: float = 1e-12,
     noise: float | None = None,
@@ -138,7 +181,10 @@ def fit(
             the same object again to reuse the compiled step).
         steps: number of optimiser steps (0: polish only).
         polish: finish with Levenberg-Marquardt on the residuals.
-        polish_steps: its budget of Jacobian evaluations.
+        stages: ``K``; besides fitting the whole time span at once, the polish also fits
+            growing horizons ``1/K, 2/K, ..., 1`` of it (continuation) and keeps the better
+            result (``_polish``), which avoids most local minima; 1: the whole span only.
+        polish_steps: its budget of Jacobian evaluations per stage.
         xtol: it stops when a step is below ``xtol (|θ|_∞ + xtol)`` (raw parameters).
         noise: orientation noise ``σ`` (rad per axis) for the standard errors; ``None``
             estimates it from the residuals.
@@ -198,7 +244,9 @@ def fit(
     shape = (0, *data.batch_shape)
     loss_history = jnp.stack(history) if history else jnp.zeros(shape, data.q.dtype)
 
-    config = (polish, polish_steps, xtol, noise, 1e-8, 1e-8)
+    if polish and stages < 1:
+        raise ValueError(f"fit: stages must be >= 1; got {stages}")
+    config = (stages if polish else 0, polish_steps, xtol, noise, 1e-8, 1e-8)
     free, initial, final, polish_count, converged, report = _finish(
         free, fixed, data, loss, simulation.forward(), reference_trace, config, batched
     )

@@ -20,29 +20,33 @@ from jaxtyping import Array, Bool, Float, Int
 def levenberg_marquardt(
     residuals_and_jacobian: Callable[[Array], tuple[Array, Array]],
     theta: Float[Array, " p"],
+    rows: Float[Array, " m"],
     *,
     max_steps: int,
     xtol: float,
-) -> tuple[Array, Array, Array, Float[Array, ""], Int[Array, ""], Bool[Array, ""]]:
-    """Minimise ``½|r(θ)|²``.
+) -> tuple[Array, Array, Array, Array, Int[Array, ""], Bool[Array, ""]]:
+    """Minimise ``½ Σ_i w_i r_i(θ)²`` over the rows selected by ``w = rows`` (0 or 1).
 
     Args:
         residuals_and_jacobian: ``θ -> (r (m,), J (m, p))``.
         theta: the starting point.
+        rows: the weight of each residual row (the horizon of a continuation stage).
         max_steps: the number of Jacobian evaluations allowed.
         xtol: stop when the next step is below ``xtol (|θ|_∞ + xtol)`` in max norm.
 
     Returns:
-        ``(θ, r, J, initial cost, steps, converged)`` at the best point found.
+        ``(θ, r, J, r at the start, steps, converged)``: the best point found with its full
+        (unselected) residuals and Jacobian.
     """
     r_shape, j_shape = jax.eval_shape(residuals_and_jacobian, theta)
     dtype = theta.dtype
 
     def next_trial(theta, r, jac, damping):
+        jac = rows[:, None] * jac
         normal = jac.T @ jac
         scale = jnp.diagonal(normal)
         scale = jnp.maximum(scale, 1e-12 * jnp.max(scale))
-        step = jnp.linalg.solve(normal + damping * jnp.diag(scale), -(jac.T @ r))
+        step = jnp.linalg.solve(normal + damping * jnp.diag(scale), -(jac.T @ (rows * r)))
         small = jnp.max(jnp.abs(step)) <= xtol * (jnp.max(jnp.abs(theta)) + xtol)
         return theta + step, small
 
@@ -51,10 +55,10 @@ def levenberg_marquardt(
         return (~done) & (steps < max_steps)
 
     def body(carry):
-        theta, r, jac, cost, cost0, trial, damping, steps, _ = carry
+        theta, r, jac, cost, r0, trial, damping, steps, _ = carry
         r_trial, j_trial = residuals_and_jacobian(trial)
-        cost_trial = 0.5 * jnp.sum(r_trial * r_trial)
-        cost0 = jnp.where(steps == 0, cost_trial, cost0)
+        cost_trial = 0.5 * jnp.sum((rows * r_trial) ** 2)
+        r0 = jnp.where(steps == 0, r_trial, r0)
         accept = cost_trial < cost  # False for NaN
         theta = jnp.where(accept, trial, theta)
         r = jnp.where(accept, r_trial, r)
@@ -64,21 +68,21 @@ def levenberg_marquardt(
         trial, small = next_trial(theta, r, jac, damping)
         # A failed first evaluation (NaN at the guess) stops at once: nothing to improve from.
         done = small | ~jnp.isfinite(cost)
-        return theta, r, jac, cost, cost0, trial, damping, steps + 1, done
+        return theta, r, jac, cost, r0, trial, damping, steps + 1, done
 
     # The first iteration evaluates the starting point itself (cost = ∞ accepts it), so the
     # solve appears once in the compiled loop.
-    inf = jnp.asarray(jnp.inf, dtype)
+    nan_r = jnp.full(r_shape.shape, jnp.nan, dtype)
     init = (
         theta,
-        jnp.full(r_shape.shape, jnp.nan, dtype),
+        nan_r,
         jnp.full(j_shape.shape, jnp.nan, dtype),
-        inf,
-        inf,
+        jnp.asarray(jnp.inf, dtype),
+        nan_r,
         theta,
         jnp.asarray(1e-3, dtype),
         jnp.zeros((), int),
         jnp.asarray(False),
     )
-    theta, r, jac, _, cost0, _, _, steps, done = jax.lax.while_loop(cond, body, init)
-    return theta, r, jac, cost0, steps, done
+    theta, r, jac, _, r0, _, _, steps, done = jax.lax.while_loop(cond, body, init)
+    return theta, r, jac, r0, steps, done

@@ -10,7 +10,6 @@ optionally plots observed against fitted quaternion components.
 import argparse
 import sys
 
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -112,7 +111,7 @@ def _plot(path: str, data: Observations, fitted: Model) -> None:
     single = jax.tree.map(lambda x: x[0], fitted) if data.batch_shape else fitted
     t = np.asarray(data.t[0] if data.batch_shape else data.t)
     observed = np.asarray(data.q[0] if data.batch_shape else data.q)
-    predicted = np.array(eqx.filter_jit(predict)(single, t).q)
+    predicted = np.array(predict(single, t).q)
     # q and −q are one orientation: show the fitted curve in the observed hemisphere.
     predicted *= np.sign(np.sum(observed * predicted, axis=-1, keepdims=True) + 1e-300)
     figure, axes = plt.subplots(4, 1, sharex=True, figsize=(7, 7))
