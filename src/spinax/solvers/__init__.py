@@ -4,6 +4,8 @@
 from ._base import AbstractRotationSolver as AbstractRotationSolver
 from ._cf4 import CommutatorFree4 as CommutatorFree4
 from ._crouch_grossman import CrouchGrossman3 as CrouchGrossman3
+from ._damped_splitting import DampedSplitting as DampedSplitting
+from ._exact_splitting import ExactFreeSplitting as ExactFreeSplitting
 from ._interpolation import SlerpInterpolation as SlerpInterpolation
 from ._lie_euler import LieEuler as LieEuler
 from ._no_squish import NoSquish as NoSquish
@@ -13,6 +15,7 @@ from ._rkmk4 import RKMK4 as RKMK4
 from ._rkmk32 import RKMK32 as RKMK32
 from ._splitting import AbstractSplitting as AbstractSplitting
 
+# isort: split
 # --- DEM schemes ---
 from ._buss import Buss as Buss
 from ._direct_euler import DirectEuler as DirectEuler

@@ -60,7 +60,7 @@ def no_squish_flow(
     substeps: int,
 ) -> tuple[Float[Array, "*batch 4"], Float[Array, "*batch 3"]]:
     """The free rotor in body variables: to ``p = 2 q ⊗ [0, I ω]`` in the principal frame, the
-    rotor, and back with ``I ω = ½ vec(q* ⊗ p)``.
+    rotor, and back with ``I ω = ½ vec(q⁻¹ ⊗ p)`` (``q⁻¹ = q*`` on the unit sphere).
 
     A full ``InertiaTensor`` is diagonalised first (``q_p = q ⊗ q_bp``, ``ω_p = q_bp* ω q_bp``).
     """
@@ -72,7 +72,10 @@ def no_squish_flow(
         omega = quaternion.rotate(quaternion.conjugate(q_bp), omega)
     p = 2 * quaternion.multiply(q, _pure(moments * omega))
     q, p = free_rotor(moments, h, q, p, substeps)
-    omega = quaternion.multiply(quaternion.conjugate(q), p)[..., 1:] / (2 * moments)
+    # I ω = ½ vec(q⁻¹ ⊗ p): with q⁻¹ = q*/|q|² rather than q* the round-off in |q| is not
+    # fed back into |I ω| at every step (that compounding drifts |L| by 5e-10 in 1e4 steps).
+    q_inverse = quaternion.conjugate(q) / jnp.sum(q * q, axis=-1, keepdims=True)
+    omega = quaternion.multiply(q_inverse, p)[..., 1:] / (2 * moments)
     if not is_principal(inertia):
         q = quaternion.multiply(q, quaternion.conjugate(q_bp))
         omega = quaternion.rotate(q_bp, omega)
