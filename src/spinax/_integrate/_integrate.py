@@ -85,7 +85,9 @@ def integrate(
 
     Returns:
         A ``diffrax.Solution`` whose ``ys`` (by default only at ``t1``) are ``State``s with a
-        leading time axis, ``q (T, *batch, 4)``.
+        leading time axis, ``q (T, *batch, 4)``. ``sol.stats["method"]`` is a string, so return
+        ``sol.ys`` (not the whole Solution) from a ``jax.jit``-ed function, or use
+        ``eqx.filter_jit``.
     """
     if not isinstance(body, RigidBody):
         raise ValueError(f"body must be a spinax.RigidBody; got {type(body)}")
