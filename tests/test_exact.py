@@ -167,7 +167,9 @@ B5_SCALE = np.array([-np.sqrt(1 / (3 * 0.51)), np.sqrt(1 / (3 * 0.51)), 1.0])
 
 
 def _known_problems():
-    """Rows: GNI body, two symmetric tops, Dzhanibekov, DETEST B5 as a body, a separatrix.
+    """Rows: GNI body, two symmetric tops, Dzhanibekov, DETEST B5 as a body, a separatrix, and a
+    body whose frame is not principal. All as ``InertiaTensor``s, so ``free_motion`` goes through
+    ``principal()`` (eigh: sorted moments, a permuted principal frame) even for diagonal ones.
 
     DETEST B5 (y' = (y2 y3, −y1 y3, −0.51 y1 y2), y(0) = (0, 1, 1)) is Euler's equation of
     I = (2, 1, 3) (axis 1 intermediate) for y = α ω with α = (−√(1/1.53), √(1/1.53), 1).
@@ -181,6 +183,7 @@ def _known_problems():
             [1.0, 2.0, 3.0],
             [2.0, 1.0, 3.0],
             [3.0, 4.0, 6.0],
+            [1.3, 0.7, 2.1],
         ]
     )
     L0 = np.array(
@@ -191,24 +194,29 @@ def _known_problems():
             [0.0, 2.0, 0.01],
             [0.0, 1.0, 1.0] / B5_SCALE * [2.0, 1.0, 3.0],
             [1.0, 2.0, 1.0],
+            [0.5, -0.8, 1.6],
         ]
     )
-    return moments, L0 / moments
+    tensors = _diag(moments)
+    V = Rotation.from_rotvec([0.4, -1.3, 0.9]).as_matrix()
+    tensors[6] = V @ tensors[6] @ V.T
+    return moments, tensors, L0 / moments
 
 
 @pytest.fixture(scope="module")
 def known():
-    moments, w0 = _known_problems()
+    moments, tensors, w0 = _known_problems()
     q0 = np.asarray(Rotation.from_rotvec([[0.3, -0.2, 0.5]] * len(w0)).as_quat(scalar_first=True))
-    inertia = spinax.PrincipalMoments(moments, physical=False)
+    inertia = spinax.InertiaTensor(tensors, physical=False)
     state = free(inertia, spinax.State(q0, w0), T100)
-    return moments, q0, w0, np.asarray(state.q), np.asarray(state.omega)
+    return inertia, tensors, moments, q0, w0, np.asarray(state.q), np.asarray(state.omega)
 
 
 def test_symmetric_top_closed_forms(known):
     """I = (3,3,5), L^B(0) = (0,5,7): L^B(t) = (5 sin Ωt, 5 cos Ωt, 7), Ω = −14/15;
     I = (3,9,9), L^B(0) = (7,0,5): L^B(t) = (7, 5 sin Ωt, 5 cos Ωt), Ω = 14/9; L^G constant."""
-    moments, _, _, q, w = known
+    _, _, moments, _, _, q, w = known
+    moments, q, w = moments[:6], q[:, :6], w[:, :6]
     L = moments * w
     t = T100
     oblate = np.stack([5 * np.sin(-14 / 15 * t), 5 * np.cos(-14 / 15 * t), 7 + 0 * t], -1)
@@ -221,7 +229,7 @@ def test_symmetric_top_closed_forms(known):
 
 def test_gni_free_rigid_body(known):
     """Hairer, Lubich & Wanner, GNI §IV.1: I = (2, 1, 2/3), m(0) = (cos 1.1, 0, sin 1.1)."""
-    moments, q0, w0, q, w = known
+    _, _, moments, q0, w0, q, w = known
     q_ref, w_ref = _integrate(_diag(moments[:1]), q0[:1], w0[:1], T100)
     assert _orientation_error(q[:, :1], q_ref).max() < 1e-10
     np.testing.assert_allclose(w[:, :1], w_ref, rtol=0, atol=1e-10)
@@ -232,20 +240,20 @@ def test_gni_free_rigid_body(known):
 
 
 def test_detest_b5_through_the_free_body(known):
-    _, _, _, _, w = known
+    w = known[-1]
     sn, cn, dn, _ = sp.ellipj(T100, 0.51)
     np.testing.assert_allclose(B5_SCALE * w[:, 4], np.stack([sn, cn, dn], -1), rtol=0, atol=1e-12)
 
 
 def test_separatrix_matches_dop853(known):
-    moments, q0, w0, q, w = known
+    _, _, moments, q0, w0, q, w = known
     L0 = moments[5] * w0[5]
     assert L0[2] ** 2 * (6 - 4) / 6 - L0[0] ** 2 * (4 - 3) / 3 == 0
     # On the separatrix m(t) tends to the unstable axis; DOP853's error grows there, so 0..20.
     t = T100[:81]
-    q_ref, w_ref = _integrate(_diag(moments[5:]), q0[5:], w0[5:], t)
-    assert _orientation_error(q[:81, 5:], q_ref).max() < 1e-10
-    np.testing.assert_allclose(w[:81, 5:], w_ref, rtol=0, atol=1e-10)
+    q_ref, w_ref = _integrate(_diag(moments[5:6]), q0[5:6], w0[5:6], t)
+    assert _orientation_error(q[:81, 5:6], q_ref).max() < 1e-10
+    np.testing.assert_allclose(w[:81, 5:6], w_ref, rtol=0, atol=1e-10)
     L = moments[5] * w[:, 5]
     # m1 and m3 are both ∝ sech u: their ratio stays 1 while they decay; m2 → ±G.
     np.testing.assert_allclose(L[:, 0] / L[:, 2], 1.0, rtol=1e-12)
@@ -267,9 +275,8 @@ def _sign_changes(t, values, f):
 def test_dzhanibekov_flips(known):
     """I = (1, 2, 3), L^B(0) = (0, 2, 0.01), t in [0, 100]: L_y flips between ±2 four times,
     at the times DOP853's event detection finds."""
-    moments, q0, w0, _, w = known
+    inertia, _, moments, q0, w0, _, w = known
     L_y = moments[3, 1] * w[:, 3, 1]
-    inertia = spinax.PrincipalMoments(moments, physical=False)
 
     def L_y_at(times):  # the same compiled call: pad the times to the grid's shape
         padded = np.zeros_like(T100)
@@ -291,21 +298,18 @@ def test_dzhanibekov_flips(known):
     sol = scipy.integrate.solve_ivp(
         rhs, (0, 100), [0, 2, 0.01], "DOP853", events=event, rtol=1e-13, atol=1e-13
     )
-    np.testing.assert_allclose(flips, sol.t_events[0], rtol=1e-8)
+    np.testing.assert_allclose(flips, sol.t_events[0], rtol=1e-11)
 
 
 # --- the inertia models' frames ---
 
 
-def test_full_inertia_tensor_matches_dop853(rng):
-    moments, q0, w0 = _random_bodies(rng, 3)
-    V = Rotation.random(3, random_state=1).as_matrix()
-    tensor = np.einsum("nij,nj,nkj->nik", V, moments, V)
-    inertia = spinax.InertiaTensor(tensor, physical=False)
-    state = free(inertia, spinax.State(q0, w0), T30)
-    q_ref, w_ref = _integrate(tensor, q0, w0, T30)
-    assert _orientation_error(state.q, q_ref).max() < 1e-10
-    np.testing.assert_allclose(state.omega, w_ref, rtol=0, atol=1e-10)
+def test_full_inertia_tensor_matches_dop853(known):
+    _, tensors, _, q0, w0, q, w = known
+    t = T100[:121]
+    q_ref, w_ref = _integrate(tensors[6:], q0[6:], w0[6:], t)
+    assert _orientation_error(q[:121, 6:], q_ref).max() < 1e-10
+    np.testing.assert_allclose(w[:121, 6:], w_ref, rtol=0, atol=1e-10)
 
 
 def test_time_and_batch_shapes_and_errors():
@@ -327,8 +331,11 @@ def _loss(moments, w0, t, q0, weights):
     return jnp.sum(weights[..., :4] * q) + jnp.sum(weights[..., 4:] * w)
 
 
-loss = jax.jit(_loss)
-loss_grad = jax.jit(jax.grad(_loss, argnums=(0, 1, 2)))
+loss_and_grad = jax.jit(jax.value_and_grad(_loss, argnums=(0, 1, 2)))
+
+
+def loss(*args):  # the value from the same compiled function: one compilation, not two
+    return loss_and_grad(*args)[0]
 
 
 def test_gradients_match_central_differences(rng):
@@ -343,7 +350,7 @@ def test_gradients_match_central_differences(rng):
     q0 = _unit_quaternions(rng, 5)
     weights = rng.normal(size=(5, 7))
     t = 2.5
-    g_moments, g_w0, g_t = (np.asarray(g) for g in loss_grad(moments, w0, t, q0, weights))
+    g_moments, g_w0, g_t = (np.asarray(g) for g in loss_and_grad(moments, w0, t, q0, weights)[1])
     assert all(np.all(np.isfinite(g)) for g in (g_moments, g_w0, g_t))
 
     def central(x, index, h):
@@ -373,18 +380,19 @@ def test_gradients_match_central_differences(rng):
 @pytest.mark.parametrize("gamma, method", [(50.0, "Radau"), (0.7, "DOP853")])
 def test_damped_motion_matches_scipy(known, gamma, method):
     """Damping torque −γ I ω: DOP853, and Radau for the stiff γ = 50 (bodies of `known`)."""
-    moments, q0, w0, _, _ = known
-    inertia = spinax.PrincipalMoments(moments, physical=False)
+    inertia, tensors, _, q0, w0, _, _ = known
     state = damped(inertia, np.full(len(w0), gamma), spinax.State(q0, w0), T100)
     t = T100[:41]  # 0..10: e^{-γt} has decayed to 1e-3 even for γ = 0.7
-    q_ref, w_ref = _integrate(_diag(moments), q0, w0, t, gamma=gamma, method=method, tol=1e-12)
-    assert _orientation_error(state.q[:41], q_ref).max() < 1e-9
-    np.testing.assert_allclose(state.omega[:41], w_ref, rtol=0, atol=1e-9)
+    bodies = [0, 3, 6]  # GNI, Dzhanibekov, the full tensor: Radau's cost grows with the size
+    q_ref, w_ref = _integrate(
+        tensors[bodies], q0[bodies], w0[bodies], t, gamma=gamma, method=method, tol=1e-12
+    )
+    assert _orientation_error(state.q[:41, bodies], q_ref).max() < 1e-9
+    np.testing.assert_allclose(state.omega[:41, bodies], w_ref, rtol=0, atol=1e-9)
 
 
 def test_damped_motion_at_zero_damping_is_the_free_motion(known):
-    moments, q0, w0, q, w = known
-    inertia = spinax.PrincipalMoments(moments, physical=False)
+    inertia, _, _, q0, w0, q, w = known
     state = damped(inertia, np.zeros(len(w0)), spinax.State(q0, w0), T100)
     np.testing.assert_array_equal(state.q, q)
     np.testing.assert_array_equal(state.omega, w)
@@ -414,8 +422,7 @@ def test_damping_time_map_near_zero():
 
 @pytest.mark.slow
 def test_damped_motion_gradient_in_gamma(known):
-    moments, q0, w0, _, _ = known
-    inertia = spinax.PrincipalMoments(moments, physical=False)
+    inertia, _, _, q0, w0, _, _ = known
 
     def loss_at(gamma):
         s = damped_motion(inertia, gamma, spinax.State(q0, w0), 1.5)

@@ -300,4 +300,5 @@ def free_motion_principal(
     rotation) is chosen per body with ``jnp.where``, so one batch may mix them; values and
     gradients are finite in all of them (see the module docstring for the formulas).
     """
-    return over_times(principal_flow(moments, q0, omega0), _check_times(t))
+    t = _check_times(t)
+    return over_times(principal_flow(moments, q0, omega0), t)

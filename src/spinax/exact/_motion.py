@@ -52,7 +52,8 @@ def free_motion(
     Returns:
         The state at t: ``q`` of shape ``(*batch, 4)`` (or ``(T, *batch, 4)``), ``ω`` likewise.
     """
-    q, omega = over_times(_body_flow(inertia, state0), _check_times(t))
+    t = _check_times(t)
+    q, omega = over_times(_body_flow(inertia, state0), t)
     return State(q, omega)
 
 
@@ -87,6 +88,7 @@ def damped_motion(
     Returns:
         The state at t, shaped as for ``free_motion``.
     """
+    t = _check_times(t)
     gamma = as_inexact(gamma)
     at_free = _body_flow(inertia, state0)
 
@@ -96,5 +98,5 @@ def damped_motion(
         decay = jnp.broadcast_to(jnp.exp(-rate), omega.shape[:-1])
         return q, decay[..., None] * omega
 
-    q, omega = over_times(at, _check_times(t))
+    q, omega = over_times(at, t)
     return State(q, omega)
