@@ -2,8 +2,10 @@
 
 Frames follow DESIGN.md: ``ω`` and torques are body-frame unless a name says ``_global``.
 Several DEM codes store the global angular momentum ``L^G = R I ω^B`` instead of ``ω^B``; the
-conversions here are exact inverses of each other, so a scheme written in ``L^G`` can keep the
-user-facing state ``State(q, ω^B)`` without changing its arithmetic beyond round-off.
+conversions here are inverses of each other for a unit q, so a scheme written in ``L^G`` can keep
+the user-facing state ``State(q, ω^B)`` without changing its arithmetic beyond round-off. (For
+a q off the unit sphere a round trip scales ``L^G`` by ``|q|⁴``: schemes that convert every step
+keep q normalised, or work in the body frame as ``Buss`` does.)
 
 Staggered (leapfrog) schemes keep their half-step variables in ``solver_state`` together with
 the offset between the half step and the current whole step, so a step of a different length
@@ -14,18 +16,10 @@ interval, ``(h_prev + h) / 2``.
 from collections.abc import Callable
 
 import jax
-import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
 from .. import quaternion
 from ..models import AbstractInertia, euler_equations
-
-
-def to_body(
-    q: Float[ArrayLike, "*batch 4"], v_global: Float[ArrayLike, "*batch 3"]
-) -> Float[Array, "*batch 3"]:
-    """Global components to body components, ``v^B = Rᵀ v^G``."""
-    return quaternion.rotate(quaternion.conjugate(q), v_global)
 
 
 def momentum_global(
@@ -41,7 +35,7 @@ def omega_from_momentum(
     momentum: Float[ArrayLike, "*batch 3"],
 ) -> Float[Array, "*batch 3"]:
     """Body-frame angular velocity ``ω^B = I⁻¹ Rᵀ L^G`` (the inverse of ``momentum_global``)."""
-    return inertia.solve(to_body(q, momentum))
+    return inertia.solve(quaternion.rotate(quaternion.conjugate(q), momentum))
 
 
 def ssprk3(
@@ -78,8 +72,3 @@ def restart_if_jumped(made_jump, restart: Callable, carried):
     if made_jump is False:
         return carried
     return jax.lax.cond(made_jump, restart, lambda: carried)
-
-
-def as_offset(h: Float[Array, ""], like: Array) -> Float[Array, ""]:
-    """The half step ``h/2`` as a scalar of the state's dtype (kept in leapfrog solver states)."""
-    return jnp.asarray(h / 2, like.dtype)
