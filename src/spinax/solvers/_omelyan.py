@@ -25,8 +25,11 @@ class Omelyan(AbstractRotationSolver):
 
     ``q_{n+1} = [(1 − a) q_n + (h/2) q_n ⊗ [0, ω_{n+½}]] / (1 + a)``, ``a = h² |ω_{n+½}|² / 16``,
 
-    a rotation about ``ω_{n+½}`` by ``4 arctan(h |ω_{n+½}| / 4)``. Second order, time-reversible,
-    bounded energy error for conservative torques.
+    a rotation about ``ω_{n+½}`` by ``4 arctan(h |ω_{n+½}| / 4)``. Second order; time-reversible
+    to the accuracy of the fixed-point solve, not symplectic. With a conservative torque the
+    energy error stays bounded over long runs at moderate steps (1e5 steps of h = 0.01 on a
+    heavy top), but on a chaotic top at h = 0.05 it grows slowly (about 13x over 1e5 steps with
+    3 sweeps, 3-6x with 6-12), where NoSquish's does not.
 
     The half-step ``ω_{n+½}`` lives in ``solver_state`` (with the offset ``h/2`` of the last
     step, so unequal steps kick over ``(h_prev + h)/2``). The user sees synchronous values

@@ -43,10 +43,14 @@ class SpiralLeapfrog(AbstractRotationSolver):
 
     ``ω_{n+½} = SSPRK3(ω_{n−½}; T_n, h)``, ``q_{n+1} = q_n ⊗ Exp(h ω_{n+½})``.
 
-    Time-reversible with bounded energy error for an orientation-dependent torque; q is
-    second order and the staggered ω third order for torque-free or constant-body-torque
-    problems, second order in general. The half-step ``ω_{n+½}`` lives in ``solver_state``
-    (with the offset ``h/2`` of the last step, so unequal steps kick over ``(h_prev + h)/2``).
+    Nearly time-reversible: the drift is symmetric but the SSPRK3 kick only to O(h⁴) per step,
+    so with an orientation-dependent torque the energy error stays bounded over long runs at
+    moderate steps (1e5 steps of h = 0.01 on a heavy top) and drifts slowly at large ones (4-7x
+    over 1e5 steps of h = 0.05 on a chaotic top). q is second order and the staggered ω third
+    order for torque-free or constant-body-torque problems, second order in general.
+
+    The half-step ``ω_{n+½}`` lives in ``solver_state`` (with the offset ``h/2`` of the last
+    step, so unequal steps kick over ``(h_prev + h)/2``).
     The user sees synchronous values: ``y_n = (q_n, ω_n)`` with ``ω_{n+1} = SSPRK3(ω_{n+½};
     T_n, h/2)`` (a second-order estimate; it is also the ω the torque sees at the next step).
 
