@@ -53,8 +53,8 @@ def _runs():
     ts = jnp.linspace(0.0, T_END, SAVES)
     saveat = dfx.SaveAt(ts=ts)
     exact = integrate(body, state0, 0.0, T_END, saveat=saveat).ys  # the closed form
-    e0 = analysis.kinetic_energy(state0, body)
-    l0 = analysis.angular_momentum_norm(state0, body)
+    e0 = analysis.kinetic_energy(state0, body)[None]  # against the leading time axis
+    l0 = analysis.angular_momentum_norm(state0, body)[None]
     rows, runs = [], {}
     for name, (solver, dt) in _solvers().items():
         start = time.perf_counter()

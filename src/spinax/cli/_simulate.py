@@ -52,6 +52,8 @@ def _torque(scene: Scene):
 
     spec = {k: (jnp.asarray(v) if k != "type" else v) for k, v in scene.torque.items()}
     kind = spec.pop("type")
+    if kind == "damping" and spec["coefficient"].ndim == 1:
+        spec["coefficient"] = spec["coefficient"][:, None]  # one isotropic c per body
     law = {
         "none": models.NoTorque,
         "body": models.BodyTorque,

@@ -1,0 +1,277 @@
+"""The ``spinax`` command: every subcommand on good input (exit 0, files where asked, known
+numbers) and on bad input (a message naming the problem, non-zero exit, nothing written).
+
+Commands run in-process through ``spinax.cli.main(argv)``; one test starts ``python -m spinax``.
+The scene used for round trips has the shapes of the built-in ``tennis-racket-stepped`` scene
+(3 bodies, RKMK4, 201 saved times) so that both share one compiled solve.
+"""
+
+import importlib.util
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from spinax.cli import main
+from spinax.cli._builtin import BUILTIN, EXAMPLE_TOML
+from spinax.cli._scene import parse_scene
+from spinax.io import load_trajectory
+
+# Steady spins about principal axes: q(t) = (cos(wt/2), sin(wt/2) e_k), ω constant.
+SPINS = [[0.0, 0.0, 1.5], [1.5, 0.0, 0.0], [0.0, -0.8, 0.0]]
+AXES = np.array([[0, 0, 1], [1, 0, 0], [0, -1, 0]], float)
+RATES = np.array([1.5, 1.5, 0.8])
+
+SCENE_TOML = """
+name = "spins"
+[inertia]
+moments = [1.0, 2.0, 3.0]
+[initial]
+omega = [[0.0, 0.0, 1.5], [1.5, 0.0, 0.0], [0.0, -0.8, 0.0]]
+[time]
+t0 = 0.0
+t1 = 20.0
+saves = 201
+[solver]
+name = "RKMK4"
+dt = 0.01
+[output]
+path = "{path}"
+"""
+
+
+def _steady(t):
+    half = RATES[:, None] * t[None, :] / 2  # (N, T)
+    return np.concatenate([np.cos(half)[..., None], np.sin(half)[..., None] * AXES[:, None]], -1)
+
+
+def _scene_dict(**changes):
+    raw = {
+        "inertia": {"moments": [1.0, 2.0, 3.0]},
+        "initial": {"omega": SPINS},
+        "time": {"t0": 0.0, "t1": 20.0, "saves": 201},
+        "solver": {"name": "RKMK4", "dt": 0.01},
+    }
+    for dotted, value in changes.items():
+        table, _, key = dotted.partition(".")
+        if value is None:
+            raw[table].pop(key)
+        else:
+            raw.setdefault(table, {})[key] = value
+    return raw
+
+
+def test_help_reads_well(capsys):
+    assert main(["--help"]) == 0
+    text = capsys.readouterr().out
+    for command in ("demo", "simulate SCENE", "lecture", "bench", "fit FILE", "q^GB"):
+        assert command in text
+    assert main([]) == 0
+    assert "commands:" in capsys.readouterr().out
+
+
+def test_unknown_command_is_a_usage_error(capsys):
+    assert main(["tumble"]) == 2
+    assert "invalid choice: 'tumble'" in capsys.readouterr().err
+
+
+def test_python_dash_m_spinax_is_the_same_command():
+    done = subprocess.run(
+        [sys.executable, "-m", "spinax", "simulate", "--list"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert done.returncode == 0, done.stderr
+    assert set(done.stdout.split()) >= set(BUILTIN)
+
+
+def test_lecture_prints_the_worked_examples(capsys):
+    assert main(["lecture"]) == 0
+    text = capsys.readouterr().out
+    r = f"{1 / (2 * math.sqrt(2)):.4g}"
+    expected = [
+        "R^BG = R.T = [[0, 1, 0], [0, 0, 1], [1, 0, 0]]",  # examples 1 and 3
+        "v^G = [0, 0, 1]",
+        "from_matrix gives [-45, 45, -45] degrees",  # example 2
+        "gimbal lock at ξ = 90°: True",  # example 4
+        "q = [0.7071, 0, 0.7071, 0]",  # example 5
+        "v' = [0, 0, -1]",
+        "R = [[0, 0, 1], [0, 1, 0], [-1, 0, 0]]",
+        "q^GB = [0, 1, 0, 0]",  # example 6
+        "v^B = [0, -1, 0]",
+        f"q̇ = ½ q ⊗ [0, ω^B] = [-{r}, 0, -{r}, 0]",  # example 7 and its erratum
+        f"the lecture's answer [-{r}, 0, {r}, 0]",
+        "ω̇^B = [2.1, 1.1, 0.2667]",  # example 8: (0.1 + (-1)(2)(2 - 3))/1 = 2.1, ...
+    ]
+    for line in expected:
+        assert line in text, line
+    assert text.count("\n8. ") == 1
+
+
+def test_simulate_toml_to_npz_and_json_to_csv_round_trip(tmp_path, capsys):
+    scene = tmp_path / "spins.toml"
+    scene.write_text(SCENE_TOML.format(path=(tmp_path / "spins.npz").as_posix()))
+    assert main(["simulate", str(scene)]) == 0
+    assert "method RKMK4, 2000 steps" in capsys.readouterr().out
+    npz = load_trajectory(tmp_path / "spins.npz")
+    np.testing.assert_allclose(npz["t"], np.linspace(0, 20, 201), rtol=0, atol=1e-14)
+    assert npz["q"].shape == (3, 201, 4) and npz["omega"].shape == (3, 201, 3)
+    np.testing.assert_allclose(npz["q"], _steady(npz["t"]), atol=1e-12)
+    np.testing.assert_allclose(npz["omega"], np.repeat(np.array(SPINS)[:, None], 201, 1))
+
+    as_json = tmp_path / "spins.json"
+    as_json.write_text(json.dumps(_scene_dict()))
+    out = tmp_path / "sub" / "spins.csv"
+    out.parent.mkdir()
+    assert main(["simulate", str(as_json), "--out", str(out)]) == 0
+    csv = load_trajectory(out)
+    np.testing.assert_array_equal(csv["q"], npz["q"])  # CSV writes 17 significant digits
+    np.testing.assert_array_equal(csv["omega"], npz["omega"])
+
+
+def test_simulate_builtin_scene_and_extxyz(tmp_path, capsys):
+    assert main(["simulate", "--list"]) == 0
+    assert "tennis-racket-stepped" in capsys.readouterr().out
+    out = tmp_path / "racket.npz"
+    assert main(["simulate", "tennis-racket-stepped", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    drift = float(text.split("energy ")[1].split(",")[0])
+    assert drift < 1e-9  # RKMK4 at dt = 0.01 over 20 s
+    run = load_trajectory(out)
+    w = run["omega"][1, :, 1]  # the body near the intermediate axis flips: ω_y changes sign
+    assert w[0] > 1.9 and w.min() < -1.9
+
+    raw = {**BUILTIN["tennis-racket-stepped"], "output": {"extxyz": str(tmp_path / "r.xyz")}}
+    (tmp_path / "r.json").write_text(json.dumps(raw))
+    assert main(["simulate", str(tmp_path / "r.json"), "--out", str(tmp_path / "r.csv")]) == 0
+    lines = (tmp_path / "r.xyz").read_text().splitlines()
+    assert len(lines) == 201 * (3 + 2) and lines[0] == "3"
+    assert load_trajectory(tmp_path / "r.csv")["q"].shape == (3, 201, 4)
+
+
+def test_example_scene_is_valid_and_documented(capsys):
+    assert main(["simulate", "--example"]) == 0
+    text = capsys.readouterr().out
+    assert text == EXAMPLE_TOML
+    import tomllib
+
+    scene = parse_scene(tomllib.loads(text))
+    assert scene.name == "bricks" and scene.omega0.shape == (3, 3) and scene.ts.size == 201
+
+
+BAD = [
+    ({"initial.omega": None}, "initial.omega", "missing"),
+    ({"inertia.moments": [1.0, 2.0]}, "inertia.moments", "expected 3 numbers"),
+    ({"inertia.moments": [1.0, -2.0, 3.0]}, "inertia.moments", "must be positive"),
+    ({"inertia.moments": [1.0, 1.0, 3.0]}, "inertia", "triangle inequality"),
+    ({"torque.type": "magnetic"}, "torque.type", "unknown type 'magnetic'"),
+    ({"torque.type": "body"}, "torque.value", "missing"),
+    ({"solver.name": "Euler-Cromer"}, "solver.name", "unknown solver 'Euler-Cromer'"),
+    ({"solver.dt": -0.1}, "solver.dt", "must be a positive number"),
+    ({"time.t1": -1.0}, "time.t1", "after t0"),
+    ({"time.saves": 1}, "time.saves", "integer >= 2"),
+    ({"initial.q": [1.0, 1.0, 0.0, 0.0]}, "initial.q", "unit quaternions"),
+    ({"initial.spin": 3}, "initial.spin", "unknown field"),
+    ({"output.path": "out.hdf5"}, "output.path", "must end in .npz or .csv"),
+    (
+        {"initial.omega": [[1.0, 0, 0], [0, 1.0, 0]], "inertia.moments": [[1.0, 2, 2.5]] * 3},
+        "initial",
+        "different batch sizes [2, 3]",
+    ),
+]
+
+
+@pytest.mark.parametrize(("changes", "field", "problem"), BAD)
+def test_simulate_bad_scene_names_field_and_writes_nothing(
+    tmp_path, capsys, changes, field, problem
+):
+    scene = tmp_path / "bad.json"
+    scene.write_text(json.dumps(_scene_dict(**changes)))
+    out = tmp_path / "never.npz"
+    assert main(["simulate", str(scene), "--out", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert f"scene field '{field}'" in err and problem in err, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.json"]
+
+
+def test_simulate_bad_files(tmp_path, capsys):
+    broken = tmp_path / "broken.toml"
+    broken.write_text("[inertia\nmoments = 1")
+    assert main(["simulate", str(broken)]) == 1
+    assert "is not valid TOML" in capsys.readouterr().err
+    assert main(["simulate", str(tmp_path / "absent.json")]) == 1
+    assert "cannot read" in capsys.readouterr().err
+    assert main(["simulate", "no-such-scene"]) == 1
+    assert "neither a .toml/.json file nor a built-in scene" in capsys.readouterr().err
+    assert main(["simulate"]) == 2
+
+
+def test_simulate_solver_without_error_estimate_needs_dt(tmp_path, capsys):
+    scene = tmp_path / "adaptive.json"
+    scene.write_text(json.dumps(_scene_dict(**{"solver.name": "Spiral", "solver.dt": None})))
+    assert main(["simulate", str(scene), "--out", str(tmp_path / "x.npz")]) == 1
+    assert "scene field 'solver': Spiral" in capsys.readouterr().err
+    assert not (tmp_path / "x.npz").exists()
+
+
+def test_demo_writes_table_and_charts(tmp_path, capsys):
+    out = tmp_path / "demo"
+    assert main(["demo", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "flips at t ≈" in text
+    rows = {line.split()[0]: line.split() for line in text.splitlines() if "e-" in line}
+    angle_rkmk4 = float(rows["RKMK4"][-4])
+    assert angle_rkmk4 < 1e-7  # 4th order at dt = 0.01 against the exact flow
+    assert int(rows["RKMK4"][-5]) == 2000
+    assert 0 < float(rows["Spiral,"][-4]) < 1e-2
+    names = sorted(p.name for p in out.iterdir())
+    assert names == ["accuracy.txt", "exact.npz", "omega.png", "polhode.png", "triads.png"]
+    assert all((out / n).stat().st_size > 1000 for n in names if n.endswith(".png"))
+    exact = load_trajectory(out / "exact.npz")
+    assert exact["q"].shape == (4, 401, 4)
+    assert (out / "accuracy.txt").read_text().startswith("solver")
+
+
+def test_demo_without_matplotlib_prints_table_and_skips_charts(tmp_path, capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "matplotlib", None)  # import matplotlib -> ImportError
+    assert main(["demo", "--out", str(tmp_path)]) == 0
+    text = capsys.readouterr().out
+    assert "charts skipped: matplotlib is not installed" in text and "RKMK4" in text
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["accuracy.txt", "exact.npz"]
+
+
+def test_demo_bad_out_directory(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    assert main(["demo", "--out", str(blocker / "demo")]) == 1
+    assert "cannot create" in capsys.readouterr().err
+
+
+def test_fit_is_delegated(tmp_path, capsys):
+    assert main(["fit", "--help"]) == 0
+    assert "usage: spinax fit" in capsys.readouterr().out
+    assert main(["fit", str(tmp_path / "absent.csv")]) == 1
+    assert "spinax fit:" in capsys.readouterr().err
+
+
+def test_bench_is_delegated(capsys):
+    if importlib.util.find_spec("spinax.bench") is None:
+        assert main(["bench", "--help"]) == 1
+        assert "spinax bench: not available" in capsys.readouterr().err
+    else:
+        assert main(["bench", "--help"]) == 0
+        assert "usage" in capsys.readouterr().out
+
+
+def test_scene_paths_are_relative_to_the_working_directory(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    scene = Path("s.toml")
+    scene.write_text(SCENE_TOML.format(path="rel.csv"))
+    assert main(["simulate", str(scene)]) == 0
+    assert "wrote rel.csv" in capsys.readouterr().out
+    assert load_trajectory(tmp_path / "rel.csv")["q"].shape == (3, 201, 4)
