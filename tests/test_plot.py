@@ -1,0 +1,92 @@
+"""spinax.plot: each chart draws the numbers it is given (read back from the artists), and a
+missing matplotlib gives an ImportError that says how to install it."""
+
+import sys
+
+import matplotlib
+import numpy as np
+import pytest
+
+matplotlib.use("Agg")
+from matplotlib.figure import Figure
+
+import spinax
+from spinax import plot
+
+T = np.linspace(0.0, 1.0, 11)
+EPS = 1e-3
+
+
+def _ax(projection=None):
+    return Figure().add_subplot(projection=projection)
+
+
+def test_omega_draws_components_and_reference():
+    omega = np.stack([np.sin(T), np.cos(T), T**2], axis=-1)
+    ax = plot.omega(T, omega, reference=omega + 0.5, ax=_ax(), title="spin")
+    lines = ax.get_lines()
+    np.testing.assert_array_equal(lines[0].get_ydata(), np.sin(T))
+    np.testing.assert_array_equal(lines[1].get_ydata(), np.sin(T) + 0.5)  # its reference
+    np.testing.assert_array_equal(lines[4].get_ydata(), T**2)
+    assert ax.get_title() == "spin" and ax.get_xlabel() == "t (s)"
+    assert [t.get_text() for t in ax.get_legend().get_texts()][-1] == "reference"
+
+
+def test_invariants_relative_drift_worst_body():
+    # ω scaled by (1 + εt): E drifts by (1 + εt)² − 1 and |L| by εt, the same for every body.
+    moments = np.array([1.0, 2.0, 3.0])
+    omega0 = np.array([[0.3, -1.0, 2.0], [1.0, 0.0, 0.0]])
+    scale = 1 + EPS * T[:, None, None] * np.array([1.0, 0.5])[None, :, None]
+    states = spinax.State(np.broadcast_to([1.0, 0, 0, 0], (11, 2, 4)), omega0[None] * scale)
+    ax = plot.invariants(T, states, spinax.PrincipalMoments(moments), ax=_ax())
+    energy, momentum = ax.get_lines()
+    np.testing.assert_allclose(energy.get_ydata()[1:], ((1 + EPS * T) ** 2 - 1)[1:], rtol=1e-9)
+    np.testing.assert_allclose(momentum.get_ydata()[1:], (EPS * T)[1:], rtol=1e-9)
+    assert energy.get_ydata()[0] == 1e-17  # exact conservation is floored for the log axis
+    assert ax.get_yscale() == "log" and energy.get_color() == momentum.get_color()
+
+
+def test_triads_draw_the_columns_of_R():
+    q = spinax.quaternion.from_axis_angle(np.array([0.0, 0, 1]), np.array([0.0, np.pi / 2]))
+    ax = plot.triads(np.asarray(q), times=[0.0, 1.5], ax=_ax("3d"))
+    arrows = ax.collections
+    assert len(arrows) == 6
+    # The second triad is turned 90° about z: its body x axis points along global y.
+    tip, tail = np.asarray(arrows[3]._segments3d)[0]  # the shaft, drawn from tip to tail
+    np.testing.assert_allclose(tail, [2.5, 0, 0], atol=1e-12)
+    np.testing.assert_allclose(tip - tail, [0, 1, 0], atol=1e-12)
+    assert [t.get_text() for t in ax.texts] == ["t = 0", "t = 1.5"]
+
+
+def test_polhode_draws_unit_momentum_directions():
+    omega = np.stack([np.cos(T), np.sin(T), np.full_like(T, 0.2)], axis=-1)
+    states = spinax.State(np.broadcast_to([1.0, 0, 0, 0], (11, 4)), omega)
+    moments = np.array([1.0, 2.0, 3.0])
+    ax = plot.polhode(states, spinax.PrincipalMoments(moments), ax=_ax("3d"))
+    x, y, z = ax.get_lines()[0].get_data_3d()
+    L = omega * moments
+    np.testing.assert_allclose(np.stack([x, y, z], -1), L / np.linalg.norm(L, axis=-1)[:, None])
+
+
+def test_work_precision_and_stability_are_log_log():
+    curves = {"RK4": ([1e-3, 1e-6], [1.0, 10.0]), "Spiral": ([1e-2, 1e-4], [0.5, 5.0])}
+    ax = plot.work_precision(curves, ax=_ax(), title="wp")
+    assert ax.get_xscale() == ax.get_yscale() == "log"
+    np.testing.assert_array_equal(ax.get_lines()[1].get_xdata(), [1e-2, 1e-4])
+    ax = plot.stability(curves, ax=_ax())
+    assert ax.get_xlabel() == "step size dt (s)"
+    assert [t.get_text() for t in ax.get_legend().get_texts()] == ["RK4", "Spiral"]
+
+
+def test_new_figure_when_no_axes_given():
+    import matplotlib.pyplot as plt
+
+    ax = plot.omega(T, np.zeros((11, 3)))
+    assert ax.figure in map(plt.figure, plt.get_fignums())
+    plt.close("all")
+
+
+def test_missing_matplotlib_says_how_to_install(monkeypatch):
+    monkeypatch.setitem(sys.modules, "matplotlib.pyplot", None)
+    with pytest.raises(ImportError, match=r"pip install 'spinax\[plot\]'"):
+        plot.omega(T, np.zeros((11, 3)))
