@@ -149,6 +149,29 @@ def test_mixed_batch_matches_dop853(rng):
     np.testing.assert_array_equal(w[:, steady], np.broadcast_to(w0[steady], (31, 8, 3)))
 
 
+def test_flow_properties(rng):
+    """Invariants (|q| = 1, |L|, energy, L^G), the group property φ_{s+t} = φ_t ∘ φ_s and time
+    reversal, on the random and mixed batches (same shapes: no new compilation)."""
+    moments, q0, w0 = _random_bodies(rng, N_BATCH)
+    moments[8:], q0[8:], w0[8:] = (a[8:] for a in _mixed_batch(rng))
+    q, w = (np.asarray(a) for a in free_principal(moments, q0, w0, T30))
+    np.testing.assert_allclose(np.linalg.norm(q, axis=-1), 1.0, atol=1e-14)
+    L = moments * w
+    G = np.linalg.norm(L, axis=-1)
+    np.testing.assert_allclose(G, np.broadcast_to(G[0], G.shape), rtol=1e-13)
+    energy = np.sum(L * w, -1)
+    np.testing.assert_allclose(energy, np.broadcast_to(energy[0], energy.shape), rtol=1e-13)
+    L_global = np.asarray(quaternion.rotate(q, L))
+    np.testing.assert_allclose(L_global, np.broadcast_to(L_global[0], L_global.shape), atol=1e-12)
+    # From the state at t = 10, times T30 reach 10 + T30: the original at T30[10:] for 0..20.
+    q_later, w_later = free_principal(moments, q[10], w[10], T30)
+    assert _orientation_error(q_later[:21], q[10:]).max() < 1e-12
+    np.testing.assert_allclose(w_later[:21], w[10:], atol=1e-12)
+    q_back, w_back = free_principal(moments, q[30], w[30], -T30)
+    assert _orientation_error(q_back, q[::-1]).max() < 1e-12
+    np.testing.assert_allclose(w_back, w[::-1], atol=1e-12)
+
+
 def test_one_bad_body_leaves_the_others_bitwise_unchanged(rng):
     moments, q0, w0 = _mixed_batch(rng)
     q, w = free_principal(moments, q0, w0, T30)
