@@ -22,7 +22,8 @@ def trajectory(tmp_path_factory):
     truth = Model(
         PositiveMoments.from_inertia(MOMENTS), q0=q0 / np.linalg.norm(q0), omega0=[0.7, -1.2, 0.9]
     )
-    # The default simulation (adaptive Dopri8, rtol 1e-10): the plot's prediction reuses it.
+    # The default simulation and the same model structure as the fit: the plot reuses the
+    # compiled solve.
     reference = Simulation()
     path = tmp_path_factory.mktemp("fit_cli") / "tumbling.csv"
     save_trajectory(path, t, np.asarray(predict(truth, jnp.asarray(t), reference).q))
@@ -32,7 +33,7 @@ def trajectory(tmp_path_factory):
 @pytest.fixture(scope="module")
 def run(trajectory, tmp_path_factory):
     plot = tmp_path_factory.mktemp("fit_cli_plot") / "fit.png"
-    argv = [str(trajectory), "--model", "physical", "--guess", "1.6,1.9,2.6", "--steps", "0"]
+    argv = [str(trajectory), "--model", "principal", "--guess", "1.6,1.9,2.6", "--steps", "0"]
     return plot, [*argv, "--plot", str(plot), "--noise", "0.5", "--quiet"]
 
 
