@@ -296,6 +296,25 @@ def test_free_selects_the_fitted_torque_fields():
 
 
 @pytest.mark.slow
+def test_unknown_torque_and_inertia_share_one_scale(scenes):
+    """Fitting I and a body torque together: I → cI, T → cT leaves the motion unchanged, so
+    only I/tr(I) and T/tr(I) are identifiable; the trace is held at the guess's."""
+    model = _model(
+        PositiveMoments.from_inertia(MOMENTS * OFF), 0.5 * TORQUE, Q0, OMEGA0, fit_torque=True
+    )
+    result = fit(model, Observations(T, scenes["q"][0]), steps=0, progress=False, **FIT)
+    report = result.diagnostics.identifiability
+    assert bool(report.ratios_only) and bool(report.scale_includes_torque)
+    assert int(report.rank) == 5
+    fitted = np.asarray(result.model.inertia.diagonal())
+    assert fitted.sum() == pytest.approx(np.sum(MOMENTS * OFF), rel=1e-12)
+    scale = fitted.sum() / MOMENTS.sum()
+    np.testing.assert_allclose(fitted, scale * MOMENTS, rtol=1e-6)
+    np.testing.assert_allclose(result.model.torque.value, scale * TORQUE, rtol=1e-6)
+    assert "scaling the inertia and torque" in report.summary()
+
+
+@pytest.mark.slow
 def test_batch_of_256_bodies():
     rng = np.random.default_rng(256)
     tensors, torques, q0, omega0 = _scenes(rng, 256)
