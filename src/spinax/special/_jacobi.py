@@ -81,19 +81,15 @@ def ellipj(
         ``(sn, cn, dn, am)``, each of the broadcast shape.
     """
     u, m = float_arrays(u, m)
-    return jacobi(u, m, 1 - m)
-
-
-def jacobi(
-    u: Float[Array, "*batch"], m: Float[Array, "*batch"], mc: Float[Array, "*batch"]
-) -> tuple[Array, Array, Array, Array]:
-    """``ellipj`` given both ``m`` and ``mc = 1 − m``: callers that know ``mc`` more accurately
-    than ``1 − m`` (near the separatrix of a free rigid body, ``mc ≪ 1``) keep its digits."""
-    return jacobi_with(landen(m, mc), u)
+    return jacobi_with(landen(m, 1 - m), u)
 
 
 def landen(m: Float[Array, "*batch"], mc: Float[Array, "*batch"]):
-    """The AGM data of parameter m for ``jacobi_with``: computed once, used for many u."""
+    """The AGM data of parameter m for ``jacobi_with``: computed once, used for many u.
+
+    Takes ``mc = 1 − m`` too: callers that know it more accurately than ``1 − m`` (near the
+    separatrix of a free rigid body, ``mc ≪ 1``) keep its digits.
+    """
     at_one = mc == 0
     valid = (m >= 0) & (mc >= 0)
     bad = at_one | ~valid
