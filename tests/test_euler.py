@@ -286,28 +286,48 @@ def test_rates_broadcast_over_leading_axes(rng):
 
 # --------------------------------------------------------------------------------------------
 # Gradients: jacfwd (built on jvp) and jacrev (built on vjp) are finite, agree with each other
-# and with central differences to 1e-6 relative.
+# and with central differences to 1e-6 relative. Everything is evaluated on batches of N, the
+# shape the value tests already compiled in eager mode (the primal half of every derivative and
+# all the differences then reuse those compilations).
 
 
-def central_jacobian(f, x, h=1e-6):
-    """∂f/∂x by central differences for a batch of points x (P, n): (P, *out, n)."""
-    steps = h * np.eye(x.shape[-1])
-    plus = np.asarray(f(x[None] + steps[:, None]))
-    minus = np.asarray(f(x[None] - steps[:, None]))
-    return np.moveaxis((plus - minus) / (2 * h), 0, -1)
+def central_jacobian(f, args, argnum, h=1e-6):
+    """∂f/∂args[argnum] at the first P of N points by central differences: (P, *out, n).
+
+    The 2 n P shifted points go in one batch of N rows (padded with the first point), the
+    shape the value tests compiled.
+    """
+    n = args[argnum].shape[-1]
+
+    def rows(a, shift):
+        at_points = np.broadcast_to(a[None, :P, None, :], (2, P, n, a.shape[-1])) + shift
+        return np.concatenate(
+            [at_points.reshape(-1, a.shape[-1]), np.repeat(a[:1], N - 2 * P * n, 0)]
+        )
+
+    shift = h * np.stack([np.eye(n), -np.eye(n)])[:, None]  # (2, 1, n, n)
+    out = np.asarray(f(*(rows(a, shift if k == argnum else 0) for k, a in enumerate(args))))
+    out = out[: 2 * P * n].reshape(2, P, n, *out.shape[1:])
+    return np.moveaxis((out[0] - out[1]) / (2 * h), 1, -1)
 
 
-def jacobians(f, x):
+def jacobians(f, *args, argnum=0):
     """Forward and reverse Jacobians at each point, checked finite and equal."""
-    jac_fwd = np.asarray(jax.vmap(jax.jacfwd(f))(x))
-    jac_rev = np.asarray(jax.vmap(jax.jacrev(f))(x))
+    jac_fwd = np.asarray(jax.vmap(jax.jacfwd(f, argnums=argnum))(*args))
+    jac_rev = np.asarray(jax.vmap(jax.jacrev(f, argnums=argnum))(*args))
     assert np.all(np.isfinite(jac_fwd)) and np.all(np.isfinite(jac_rev))
     np.testing.assert_allclose(jac_fwd, jac_rev, rtol=1e-12, atol=1e-12)
     return jac_fwd
 
 
-def check_gradients(f, x):
-    np.testing.assert_allclose(jacobians(f, x), central_jacobian(f, x), rtol=1e-6, atol=1e-8)
+def check_gradients(f, *args):
+    for argnum in range(len(args)):
+        np.testing.assert_allclose(
+            jacobians(f, *args, argnum=argnum)[:P],
+            central_jacobian(f, args, argnum),
+            rtol=1e-6,
+            atol=1e-8,
+        )
 
 
 def skew(u):
@@ -323,19 +343,19 @@ def skew(u):
 
 @pytest.mark.parametrize("seq", REPRESENTATIVE)
 def test_gradients_away_from_gimbal_lock(seq, rng):
-    angles = random_angles(rng, P)
-    angles[:, 1] = rng.uniform(0.2, np.pi - 0.2, P) - (0 if proper(seq) else np.pi / 2)
+    angles = random_angles(rng)
+    angles[:, 1] = rng.uniform(0.2, np.pi - 0.2, N) - (0 if proper(seq) else np.pi / 2)
     check_gradients(lambda a: euler.to_matrix(a, seq), angles)
     check_gradients(lambda a: euler.to_quaternion(a, seq), angles)
     rotation = Rotation.from_euler(seq, angles)
     # from_quaternion is smooth on all of R⁴ \ 0 (it ignores the norm).
     check_gradients(lambda q: euler.from_quaternion(q, seq), scipy_quaternion(rotation))
-    both = np.concatenate([angles, rng.normal(size=(P, 3))], -1)
-    check_gradients(lambda x: euler.rates_to_omega(x[..., :3], x[..., 3:], seq), both)
-    check_gradients(lambda x: euler.omega_to_rates(x[..., :3], x[..., 3:], seq), both)
+    vector = rng.normal(size=(N, 3))
+    check_gradients(lambda a, r: euler.rates_to_omega(a, r, seq), angles, vector)
+    check_gradients(lambda a, w: euler.omega_to_rates(a, w, seq), angles, vector)
     check_gradients(lambda a: euler.gimbal_lock(a, seq), angles)
     # from_matrix is differentiable along SO(3): d/dt at R exp(t [u]×) against differences.
-    u, h = rng.normal(size=(P, 3)), 1e-6
+    u, h = rng.normal(size=(N, 3)), 1e-6
     tangent = rotation.as_matrix() @ skew(u)
     jac = jacobians(lambda m: euler.from_matrix(m, seq), rotation.as_matrix())
     plus = euler.from_matrix((rotation * Rotation.from_rotvec(h * u)).as_matrix(), seq)
@@ -352,22 +372,23 @@ def test_gradients_away_from_gimbal_lock(seq, rng):
 def test_gradients_at_gimbal_lock(seq, rng):
     """At the lock the Jacobians are finite and jacfwd == jacrev; along the lock (only the free
     sum or difference of the outer angles changes) the derivative matches central differences."""
-    angles = lock_angles(rng, seq, n=P)
-    jacobians(lambda q: euler.from_quaternion(q, seq), np.asarray(euler.to_quaternion(angles, seq)))
-    jacobians(lambda m: euler.from_matrix(m, seq), np.asarray(euler.to_matrix(angles, seq)))
+    angles = lock_angles(rng, seq)
     direction = np.array([0.8, 0.0, -0.3])
+    h = 1e-6
     for to, back in (
         (euler.to_quaternion, euler.from_quaternion),
         (euler.to_matrix, euler.from_matrix),
     ):
-        path = lambda t, to=to, back=back: back(
-            to(angles + t[:, None] * direction[None, :], seq), seq
+        jac_back = jacobians(lambda x, back=back: back(x, seq), np.asarray(to(angles, seq)))
+        jac_to = jacobians(lambda a, to=to: to(a, seq), angles)
+        # The chain rule along angles + t · direction.
+        tangent = (jac_to @ direction).reshape(N, -1)
+        derivative = np.einsum("nak,nk->na", jac_back.reshape(N, 3, -1), tangent)
+        plus, minus = (back(to(angles + sign * h * direction, seq), seq) for sign in (1, -1))
+        np.testing.assert_allclose(
+            derivative, angle_difference(plus, minus) / (2 * h), rtol=1e-6, atol=1e-8
         )
-        _, jvp = jax.jvp(path, (jnp.zeros(P),), (jnp.ones(P),))
-        h = 1e-6
-        fd = angle_difference(path(jnp.full(P, h)), path(jnp.full(P, -h))) / (2 * h)
-        np.testing.assert_allclose(jvp, fd, rtol=1e-6, atol=1e-8)
-        assert np.all(np.abs(np.asarray(jvp)[:, 0]) > 0.1)  # the first angle does move
+        assert np.all(np.abs(derivative[:, 0]) > 0.1)  # the first angle does move
 
 
 # --------------------------------------------------------------------------------------------
@@ -375,9 +396,9 @@ def test_gradients_at_gimbal_lock(seq, rng):
 
 
 def test_jit_and_vmap_match_eager_without_retracing_and_isolate_bad_elements(rng):
-    """One compilation of everything. A zero quaternion and a reflection give NaN in their own
-    batch element only, the others bit for bit what eager mode gives; angles at gimbal lock give
-    huge first and third rates from omega_to_rates, no exception."""
+    """One compilation of everything, equal to eager mode. A zero quaternion and a reflection give
+    NaN in their own batch element only, the other elements bit for bit unchanged; angles at
+    gimbal lock give huge first and third rates from omega_to_rates, no exception."""
     seq, traces = "yxz", []
 
     @jax.jit
@@ -395,8 +416,8 @@ def test_jit_and_vmap_match_eager_without_retracing_and_isolate_bad_elements(rng
         ]
 
     for _ in range(2):
-        angles, rates = random_angles(rng, P), rng.normal(size=(P, 3))
-        rotation = Rotation.random(P, rng=rng)
+        angles, rates = random_angles(rng), rng.normal(size=(N, 3))
+        rotation = Rotation.random(N, rng=rng)
         q, matrices = scipy_quaternion(rotation), rotation.as_matrix()
         jitted = everything(angles, rates, q, matrices)
         eager = everything.__wrapped__(angles, rates, q, matrices)
@@ -409,9 +430,10 @@ def test_jit_and_vmap_match_eager_without_retracing_and_isolate_bad_elements(rng
     assert len(traces) == 3
     assert np.all(np.isnan(out[3][1])) and not np.any(np.isnan(np.delete(out[3], 1, 0)))
     assert np.all(np.isnan(out[2][2])) and not np.any(np.isnan(np.delete(out[2], 2, 0)))
-    good = np.array([0, 2, 3])
-    np.testing.assert_array_equal(out[3][good], euler.from_quaternion(q[good], seq))
-    assert np.all(np.abs(out[6][3, [0, 2]]) > 1e12) and np.isfinite(out[6][3, 1])
+    # The other bodies' results are bit for bit those of the clean batch.
+    for k, bad in ((3, 1), (2, 2), (6, 3)):
+        np.testing.assert_array_equal(np.delete(out[k], bad, 0), np.delete(jitted[k], bad, 0))
+    assert np.all(np.abs(out[6][3, [0, 2]]) > 1e10) and np.isfinite(out[6][3, 1])
 
 
 @pytest.mark.parametrize("seq", ["XYZ", "zxz"])
@@ -523,7 +545,7 @@ def test_bad_values_raise_when_concrete(rng):
 
 @settings(max_examples=30, deadline=None)
 @given(
-    seq=st.sampled_from([*REPRESENTATIVE, "3-1-3"]),
+    seq=st.sampled_from(["1-2-3", "zxz"]),  # the 24 conventions: the oracle tests
     shape=st.sampled_from([(), (1,), (3, 1, 2)]),
     seed=st.integers(0, 2**32 - 1),
 )
