@@ -161,7 +161,7 @@ def fit(
     polish: bool = True,
     stages: int = 4,
     polish_steps: int = 50,
-    xtol: float = 1e-12,
+    xtol: float | None = None,
     noise: float | None = None,
     solver=None,
     stepsize_controller=None,
@@ -185,7 +185,8 @@ def fit(
             growing horizons ``1/K, 2/K, ..., 1`` of it (continuation) and keeps the better
             result (``_polish``), which avoids most local minima; 1: the whole span only.
         polish_steps: its budget of Jacobian evaluations per stage.
-        xtol: it stops when a step is below ``xtol (|θ|_∞ + xtol)`` (raw parameters).
+        xtol: it stops when a step is below ``xtol (|θ|_∞ + xtol)`` (raw parameters);
+            default 1e-12 in float64, 1e-5 in float32.
         noise: orientation noise ``σ`` (rad per axis) for the standard errors; ``None``
             estimates it from the residuals.
         solver, stepsize_controller, dt0, adjoint, max_steps: the simulation
@@ -246,6 +247,8 @@ def fit(
 
     if polish and stages < 1:
         raise ValueError(f"fit: stages must be >= 1; got {stages}")
+    if xtol is None:
+        xtol = 1e-12 if data.q.dtype == jnp.float64 else 1e-5
     config = (stages if polish else 0, polish_steps, xtol, noise, 1e-8, 1e-8)
     free, initial, final, polish_count, converged, report = _finish(
         free, fixed, data, loss, simulation.forward(), reference_trace, config, batched
