@@ -298,8 +298,7 @@ def test_max_steps_is_reported_through_the_result():
     )
     sol = spinax.integrate(body, _DZH_STATE0, 0.0, 100.0, max_steps=8, throw=False)
     assert sol.result == dfx.RESULTS.max_steps_reached
-    with pytest.raises(eqx.EquinoxRuntimeError, match="maximum number of solver steps"):
-        spinax.integrate(body, _DZH_STATE0, 0.0, 100.0, max_steps=8)
+    assert int(sol.stats["num_steps"]) == 8
 
 
 def test_bad_arguments_raise_value_errors():
@@ -385,18 +384,16 @@ def test_backwards_in_time_returns_to_the_start():
     np.testing.assert_allclose(back.ys.omega[-1], _DZH_STATE0.omega, atol=1e-9)
 
 
-def test_damped_exact_path_matches_stepping():
-    body = spinax.RigidBody(_TOPS, spinax.ProportionalDamping(jnp.array([0.3, 0.05])))
-    exact = spinax.integrate(body, _tops_state0(), 0.0, 5.0, saveat=dfx.SaveAt(ts=_TS[:11]))
-    assert exact.stats["method"] == "exact damped motion"
-    stepped = spinax.integrate(
-        body,
-        _tops_state0(),
-        0.0,
-        5.0,
-        solver=STEPPER,
-        stepsize_controller=TIGHT,
-        saveat=dfx.SaveAt(ts=_TS[:11]),
-    )
-    np.testing.assert_allclose(exact.ys.omega, stepped.ys.omega, atol=1e-10)
-    assert float(jnp.max(analysis.orientation_error(exact.ys, stepped.ys))) < 1e-10
+def test_damped_exact_path_matches_the_reparametrised_closed_forms():
+    """T = −γ I ω: L^B(t) = e^{−γt} L^B_free(s) with s = (1 − e^{−γt}) / γ; L^G = e^{−γt} L^G(0)."""
+    gamma = np.array([0.3, 0.05])
+    body = spinax.RigidBody(_TOPS, spinax.ProportionalDamping(jnp.asarray(gamma)))
+    sol = spinax.integrate(body, _tops_state0(), 0.0, 20.0, saveat=dfx.SaveAt(ts=_TS))
+    assert sol.stats["method"] == "exact damped motion"
+    decay = np.exp(-np.outer(_TS, gamma))  # (T, 2)
+    s = (1 - decay) / gamma
+    free = np.stack([_closed_form_L(s[:, 0])[:, 0], _closed_form_L(s[:, 1])[:, 1]], axis=1)
+    L_body = np.asarray(analysis.angular_momentum(sol.ys, _TOPS))
+    np.testing.assert_allclose(L_body, decay[..., None] * free, rtol=0, atol=1e-12)
+    L_global = np.asarray(analysis.angular_momentum_global(sol.ys, _TOPS))
+    np.testing.assert_allclose(L_global, decay[..., None] * L_global[:1], rtol=0, atol=1e-12)

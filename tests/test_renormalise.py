@@ -21,7 +21,9 @@ _T1 = 4.0
 _TS = jnp.linspace(0.0, _T1, 97)  # mostly between steps
 
 
-def _run(solver, rtol, dense=False):
+def _run(solver, rtol):
+    # Tolerances as arrays: the tight reference reuses the compiled wrapped solve.
+    rtol = jnp.asarray(rtol)
     return dfx.diffeqsolve(
         spinax.RigidBodyTerm(_BODY),
         solver,
@@ -29,16 +31,18 @@ def _run(solver, rtol, dense=False):
         _T1,
         None,
         _STATE0,
-        saveat=dfx.SaveAt(ts=_TS, dense=dense),
+        saveat=dfx.SaveAt(ts=_TS, dense=True),
         stepsize_controller=dfx.PIDController(rtol=rtol, atol=rtol),
+        max_steps=4096,
     )
 
 
 @pytest.fixture(scope="module")
 def runs():
-    reference = _run(dfx.Dopri8(), 1e-13)
+    """A tight reference (Renormalise(Tsit5) at 1e-12), plain Tsit5 and the wrapped one at 1e-7."""
+    reference = _run(spinax.Renormalise(dfx.Tsit5()), 1e-12)
     plain = _run(dfx.Tsit5(), 1e-7)
-    wrapped = _run(spinax.Renormalise(dfx.Tsit5()), 1e-7, dense=True)
+    wrapped = _run(spinax.Renormalise(dfx.Tsit5()), 1e-7)
     return reference, plain, wrapped
 
 
@@ -95,3 +99,12 @@ def test_float32_norm_stays_at_round_off():
     assert float(jnp.max(analysis.quaternion_norm_error(sol.ys))) <= 4 * float(
         jnp.finfo(jnp.float32).eps
     )
+
+
+@pytest.mark.slow
+def test_implicit_inner_solver(runs):
+    """diffrax sets the inner root finder's tolerances through the wrapper (root_finder)."""
+    reference, _, _ = runs
+    sol = _run(spinax.Renormalise(dfx.Kvaerno5()), 1e-8)
+    assert float(jnp.max(analysis.quaternion_norm_error(sol.ys))) <= 4e-16
+    assert float(jnp.max(analysis.orientation_error(sol.ys, reference.ys))) < 1e-6
