@@ -1,3 +1,25 @@
-"""Benchmark scenes: functions returning a body, an initial state, a time span and a reference."""
+"""Benchmark scenes: each function returns a body, an initial state, a time span and a reference.
 
+| scene | physics | reference |
+| --- | --- | --- |
+| ``free_asymmetric(n)`` | I = (1, 2, 3), torque-free, random ω ∈ [−2π, 2π]³ | exact |
+| ``dzhanibekov()`` | intermediate-axis flip, L^B(0) = (0, 2, 0.01) | exact |
+| ``heavy_top()`` | gravity about a pivot | Dopri8, rtol 1e-13 |
+| ``del_valle_cylinder()`` | cylinder, constant body torque (del Valle 2024) | analytic ω |
+| ``damped(gamma)`` | damping −γ I ω, γ = 50 | exact |
+| ``gimbal_lock()`` | free sphere through "XYZ" middle angle 90° | closed form |
+
+``scene(name)`` returns any of them as a ``Scene`` (``del_valle_cylinder`` itself returns the
+plain 4-tuple ``(body, state0, span, reference)``); ``SCENES`` lists the names.
+"""
+
+from ._damped import damped as damped
+from ._free import dzhanibekov as dzhanibekov
+from ._free import free_asymmetric as free_asymmetric
+from ._gimbal_lock import LOCK_TIME as LOCK_TIME
+from ._gimbal_lock import gimbal_lock as gimbal_lock
+from ._heavy_top import heavy_top as heavy_top
+from ._registry import SCENES as SCENES
+from ._registry import scene as scene
+from ._scene import Scene as Scene
 from .del_valle import del_valle_cylinder as del_valle_cylinder

@@ -1,0 +1,5 @@
+"""``python -m spinax.bench``."""
+
+from ._cli import main
+
+raise SystemExit(main())

@@ -1,0 +1,67 @@
+"""Outputs of the benchmarks: Markdown tables, PNG charts (matplotlib, optional), progress bars."""
+
+import math
+import os
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+
+
+def markdown_table(header: Sequence[str], rows: Iterable[Sequence]) -> str:
+    """A GitHub Markdown table; floats in 3 significant digits (``e`` notation when small/large)."""
+    lines = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
+    for row in rows:
+        lines.append("| " + " | ".join(_cell(x) for x in row) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _cell(x) -> str:
+    if isinstance(x, float):
+        if not math.isfinite(x):
+            return str(x)
+        if x != 0 and (abs(x) < 1e-2 or abs(x) >= 1e5):
+            return f"{x:.2e}"
+        return f"{x:.3g}"
+    return str(x)
+
+
+def write_text(out: Path, name: str, text: str) -> Path:
+    """Write ``text`` to ``out/name`` and return the path."""
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / name
+    path.write_text(text)
+    return path
+
+
+def pyplot():
+    """matplotlib's pyplot with a file-only backend, or None when matplotlib is missing."""
+    try:
+        import matplotlib
+    except ImportError:
+        return None
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def save_figure(fig, out: Path, name: str) -> Path:
+    """Save a small PNG (for committing) and close the figure."""
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / name
+    fig.savefig(path, dpi=80, bbox_inches="tight")
+    fig.clf()
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+    return path
+
+
+def progress(items: Sequence, description: str):
+    """``tqdm`` over ``items`` when installed and not disabled (``SPINAX_NO_PROGRESS=1``)."""
+    if os.environ.get("SPINAX_NO_PROGRESS"):
+        return items
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        return items
+    return tqdm(items, desc=description, leave=False)

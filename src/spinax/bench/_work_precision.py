@@ -1,0 +1,124 @@
+"""Work-precision: final error against cost for every scene and method.
+
+Error at t1: the geodesic angle of q (``spinax.analysis.orientation_error``) and the relative ω
+error, the worst body. Cost: wall time per body-step (steady, compile excluded; adaptive runs
+count their steps) and torque evaluations per body. Fixed steps over a range of dt; adaptive
+diffrax pairs over a range of tolerances.
+"""
+
+import math
+from pathlib import Path
+
+import diffrax as dfx
+import jax
+import jax.numpy as jnp
+
+from .. import scenes
+from .._integrate import integrate
+from ..analysis import orientation_error, relative_omega_error
+from ._report import markdown_table, progress, pyplot, save_figure, write_text
+from ._solvers import adaptive, fixed_step, torques_per_step
+from ._timing import timed
+
+HEADER = (
+    "method",
+    "dt or rtol",
+    "steps",
+    "angle error",
+    "ω error",
+    "µs / body-step",
+    "torques / body",
+)
+
+
+def scene_rows(name: str, quick: bool) -> list[tuple]:
+    """Rows of ``HEADER`` (plus the mode) for one scene."""
+    scene = scenes.scene(name)
+    t0, t1 = scene.span
+    reference = scene.reference(t1)
+    bodies = math.prod(scene.state0.batch_shape) or 1
+    step_counts = (32, 128) if quick else tuple(16 * 2**k for k in range(8))
+    tolerances = (1e-5, 1e-8) if quick else (1e-4, 1e-6, 1e-8, 1e-10, 1e-12)
+    rows = []
+
+    def record(label, mode, knob, solve, per_step):
+        try:
+            timing, sol = timed(solve, repeats=2)
+        except Exception as error:  # a method that cannot run this scene is reported
+            rows.append((label, knob, 0, float("nan"), float("nan"), float("nan"), 0, mode))
+            print(f"  {name}: {label} failed: {str(error)[:100]}")
+            return
+        ys = jax.tree.map(lambda x: x[-1], sol.ys)
+        steps = int(sol.stats["num_steps"])
+        angle = float(jnp.max(orientation_error(ys.q, reference.q)))
+        omega = float(jnp.max(relative_omega_error(ys.omega, reference.omega)))
+        cost = timing.run / (bodies * max(steps, 1)) * 1e6
+        rows.append((label, knob, steps, angle, omega, cost, steps * per_step, mode))
+
+    for label, solver in progress(list(fixed_step(quick).items()), name):
+        for steps in step_counts:
+            dt = (t1 - t0) / steps
+            solve = lambda solver=solver, dt=dt, steps=steps: integrate(
+                scene.body, scene.state0, t0, t1, dt, solver=solver, max_steps=steps + 1
+            )
+            record(label, "fixed", dt, solve, torques_per_step(solver))
+    for label, solver in adaptive(quick).items():
+        for tol in tolerances:
+            controller = dfx.PIDController(rtol=tol, atol=tol)
+            solve = lambda solver=solver, controller=controller: integrate(
+                scene.body, scene.state0, t0, t1, solver=solver,
+                stepsize_controller=controller, max_steps=100_000,
+            )  # fmt: skip
+            record(label, "adaptive", tol, solve, torques_per_step(solver))
+    return rows
+
+
+def chart(name: str, rows: list[tuple], out: Path) -> Path | None:
+    """Four panels: angle and ω error against time per body-step and torque evaluations."""
+    plt = pyplot()
+    if plt is None:
+        return None
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharey="row")
+    methods = list(dict.fromkeys(r[0] for r in rows))
+    for method in methods:
+        mine = [r for r in rows if r[0] == method and math.isfinite(r[3]) and r[3] > 0]
+        mine.sort(key=lambda r: r[5])
+        style = "--" if mine and mine[0][7] == "adaptive" else "-"
+        for i, error in enumerate((3, 4)):
+            for j, cost in enumerate((5, 6)):
+                # an error of exactly 0 (e.g. ω of a free sphere) is drawn at 1e-17
+                xs = [r[cost] for r in mine if math.isfinite(r[error])]
+                ys = [max(r[error], 1e-17) for r in mine if math.isfinite(r[error])]
+                axes[i, j].loglog(
+                    xs, ys, style, marker="o", ms=3, label=method if i == j == 0 else None
+                )
+    for i, label in enumerate(("q: geodesic angle (rad)", "ω: relative error")):
+        axes[i, 0].set_ylabel(label)
+    for j, label in enumerate(("wall time per body-step (µs)", "torque evaluations per body")):
+        axes[1, j].set_xlabel(label)
+    for ax in axes.flat:
+        ax.grid(True, which="major", alpha=0.3)
+        ax.xaxis.set_minor_formatter(plt.NullFormatter())
+        ax.yaxis.set_minor_formatter(plt.NullFormatter())
+    fig.suptitle(f"work-precision: {name}")
+    fig.legend(loc="lower center", ncol=3, fontsize=8, bbox_to_anchor=(0.5, -0.08))
+    return save_figure(fig, out, f"wp_{name}.png")
+
+
+def run(out: Path, quick: bool, names=None) -> list[Path]:
+    """All scenes (or ``names``): ``work_precision.md`` and one ``wp_<scene>.png`` each."""
+    names = names or (("gimbal_lock",) if quick else scenes.SCENES)
+    paths, text = [], "# Work-precision\n\n" + __doc__.split("\n\n", 1)[1] + "\n"
+    for name in names:
+        rows = scene_rows(name, quick)
+        scene = scenes.scene(name)
+        text += (
+            f"## {name}\n\nModel: {scene.needs}.\n\n"
+            + markdown_table((*HEADER, "mode"), [(r[0], float(r[1]), *r[2:]) for r in rows])
+            + "\n"
+        )
+        figure = chart(name, rows, out)
+        if figure is not None:
+            paths.append(figure)
+    paths.append(write_text(out, "work_precision.md", text))
+    return paths
