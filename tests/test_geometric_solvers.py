@@ -24,6 +24,15 @@ HEAVY_TOP = make_body(MOMENTS, 1.0)
 DRIVEN = make_body(MOMENTS, 1.0, amplitude=0.5)
 
 
+# Orientation-dependent, linear-damping and proportional-damping parts (DampedSplitting takes the
+# last two exactly); isotropic, so covariant under a change of body frame.
+SPLIT_TORQUE = (
+    spinax.GlobalTorque(jnp.array([0.2, -0.1, 0.3]))
+    + spinax.Damping(0.3)
+    + spinax.ProportionalDamping(0.4)
+)
+
+
 def angular_momentum_global(body, y):
     return quaternion.rotate(y.q, body.inertia.apply(y.omega))
 
@@ -213,11 +222,10 @@ def test_damped_splitting_is_exact_for_proportional_damping(gamma, dt, steps):
 
 
 def test_damped_splitting_linear_damping_and_kicks():
-    """``Damping`` (per axis) plus gravity: second order against Dopri8, and ω decays."""
-    body = spinax.RigidBody(
-        spinax.PrincipalMoments(jnp.array(MOMENTS)),
-        spinax.Damping(jnp.array([0.3, 0.1, 0.2])) + HEAVY_TOP.torque,
-    )
+    """Linear ``Damping`` (exact sub-flows around the rotor; it does not commute with the free
+    flow of an asymmetric body) plus proportional damping and a kicked global torque: second
+    order in q and ω against Dopri8."""
+    body = spinax.RigidBody(spinax.PrincipalMoments(jnp.array(MOMENTS)), SPLIT_TORQUE)
     ref = dfx.diffeqsolve(
         spinax.RigidBodyTerm(body),
         dfx.Dopri8(),
@@ -228,14 +236,20 @@ def test_damped_splitting_linear_damping_and_kicks():
         stepsize_controller=dfx.PIDController(rtol=1e-13, atol=1e-13),
         max_steps=100_000,
     ).ys
+    dts = (0.02, 0.01, 0.005)
     errors = []
-    for dt in (0.02, 0.01, 0.005):
+    for dt in dts:
         y = run(
             solvers.DampedSplitting(), body, STATE0, jnp.asarray(dt), jnp.asarray(round(2 / dt))
         )
-        errors.append(float(jnp.linalg.norm(y.omega - ref.omega[-1])))
-    slope = np.polyfit(np.log([0.02, 0.01, 0.005]), np.log(errors), 1)[0]
-    assert abs(slope - 2) < 0.2
+        errors.append(
+            (
+                float(quaternion.angle_between(y.q, ref.q[-1])),
+                float(jnp.linalg.norm(y.omega - ref.omega[-1])),
+            )
+        )
+    slopes = np.polyfit(np.log(dts), np.log(np.array(errors)), 1)[0]
+    np.testing.assert_allclose(slopes, 2.0, atol=0.2)
 
 
 def test_damped_splitting_rejects_per_axis_damping_in_a_non_principal_frame():
@@ -256,9 +270,8 @@ def test_full_inertia_tensor_equals_the_principal_frame(solver):
     R = quaternion.to_matrix(q_bp)
     moments = jnp.array(MOMENTS)
     tensor = spinax.InertiaTensor(R @ jnp.diag(moments) @ R.T)
-    torque = spinax.GlobalTorque(jnp.array([0.2, -0.1, 0.3])) + spinax.ProportionalDamping(0.4)
-    body_b = spinax.RigidBody(tensor, torque)
-    body_p = spinax.RigidBody(spinax.PrincipalMoments(moments), torque)
+    body_b = spinax.RigidBody(tensor, SPLIT_TORQUE)
+    body_p = spinax.RigidBody(spinax.PrincipalMoments(moments), SPLIT_TORQUE)
     state_b = STATE0
     state_p = spinax.State(
         quaternion.multiply(STATE0.q, q_bp),
@@ -311,7 +324,14 @@ def test_rkmk32_with_pid_controller():
 
 
 @pytest.mark.parametrize(
-    "solver", [solvers.NoSquish4(), solvers.CommutatorFree4(), solvers.DampedSplitting()], ids=repr
+    "solver",
+    [
+        solvers.NoSquish(),
+        solvers.CommutatorFree4(),
+        # The reverse pass through the exact elliptic-function flow takes ~25 s of CPU to compile.
+        pytest.param(solvers.DampedSplitting(), marks=pytest.mark.slow),
+    ],
+    ids=repr,
 )
 def test_gradients_through_recursive_checkpoint_adjoint(solver):
     """Reverse-mode gradients of a loss on dense output (slerp between steps) with respect to the
@@ -335,21 +355,16 @@ def test_gradients_through_recursive_checkpoint_adjoint(solver):
             max_steps=16,
         ).ys
 
-    def loss(params):
-        ys = solve(params)
-        return (
-            jnp.sum(1 - jnp.sum(ys.q * target[None], axis=-1) ** 2)
-            + jnp.sum(ys.omega[-1] ** 2) / 10
-        )
+    def loss_of(ys):
+        overlap = jnp.sum(ys.q * jnp.broadcast_to(target, ys.q.shape), axis=-1)
+        return jnp.sum(1 - overlap**2, axis=-1) + jnp.sum(ys.omega[..., -1, :] ** 2, axis=-1) / 10
 
     params = jnp.array([1.5, 2.0, 2.5, 0.2, 1.0, 0.3, 1.0, 0.2])
-    grad = jax.jit(jax.grad(loss))(params)
+    grad = jax.jit(jax.grad(lambda p: loss_of(solve(p))))(params)
     eps = 1e-6
     shifts = eps * jnp.eye(params.size)
-    losses = jax.jit(jax.vmap(loss))(
-        jnp.concatenate([params[None] + shifts, params[None] - shifts])
-    )
+    ys = jax.jit(jax.vmap(solve))(jnp.concatenate([params[None] + shifts, params[None] - shifts]))
+    losses = loss_of(ys)
     central = (losses[: params.size] - losses[params.size :]) / (2 * eps)
     np.testing.assert_allclose(grad, central, rtol=1e-6, atol=1e-8)
-    ys = jax.jit(solve)(params)
     np.testing.assert_allclose(quaternion.norm(ys.q), 1.0, rtol=0, atol=1e-14)
