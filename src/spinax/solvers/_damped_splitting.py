@@ -5,20 +5,11 @@ from jaxtyping import Array, Float
 
 from .. import quaternion
 from ..exact import free_motion
+from ..exact._motion import _one_minus_exp_ratio
 from ..models import Damping, NoTorque, ProportionalDamping, RigidBody, State, TorqueSum
+from ..models._torque import _summands
 from ._base import is_principal
 from ._splitting import AbstractSplitting
-
-
-def _summands(torque) -> tuple:
-    return torque.torques if isinstance(torque, TorqueSum) else (torque,)
-
-
-def _relative_decay(x: Float[Array, "*batch"]) -> Float[Array, "*batch"]:
-    """``(1 − e^{−x}) / x``, with its series for small ``|x|`` (exactly 1 at ``x = 0``)."""
-    small = jnp.abs(x) < 1e-4
-    safe = jnp.where(small, 1, x)
-    return jnp.where(small, 1 - x / 2 + x * x / 6, -jnp.expm1(-safe) / safe)
 
 
 class DampedSplitting(AbstractSplitting):
@@ -58,14 +49,13 @@ class DampedSplitting(AbstractSplitting):
         coefficients = [t.coefficient for t in parts if isinstance(t, Damping)]
         if coefficients:
             omega = _linear_damping(body, sum(coefficients), h / 2, omega)
+        ratio, decay = 1.0, 1.0
         if gammas:
             x = (h * sum(gammas).astype(omega.dtype))[..., None]
-            ratio = _relative_decay(x)
-            free = free_motion(body.inertia, State(q, ratio * omega), h)
-            q, omega = free.q, jnp.exp(-x) / ratio * free.omega
-        else:
-            free = free_motion(body.inertia, State(q, omega), h)
-            q, omega = free.q, free.omega
+            ratio = _one_minus_exp_ratio(x)
+            decay = jnp.exp(-x) / ratio
+        free = free_motion(body.inertia, State(q, ratio * omega), h)
+        q, omega = free.q, decay * free.omega
         if coefficients:
             omega = _linear_damping(body, sum(coefficients), h / 2, omega)
         return q, omega

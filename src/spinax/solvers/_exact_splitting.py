@@ -12,7 +12,7 @@ class ExactFreeSplitting(AbstractSplitting):
     Fassò, Säfström & Zanna, SIAM J. Sci. Comput. 30, 2084 (2008), as corrected in
     integrators.md §6), so a torque-free body is integrated exactly at any step size and the
     only splitting error comes from the torque. Symplectic and reversible for torques that
-    depend on ``(t, q)`` only (Celledoni et al. 2008, §5); one torque evaluation per step (see
+    depend on ``(t, q)`` only (Celledoni et al. 2008); one torque evaluation per step (see
     ``AbstractSplitting``), one elliptic-function evaluation per body and step.
     """
 

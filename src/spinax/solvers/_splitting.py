@@ -62,10 +62,10 @@ class AbstractSplitting(AbstractRotationSolver):
         for k, w in enumerate(self.weights):
             elapsed += w
             t_end = t1 if k == len(self.weights) - 1 else t0 + elapsed * (t1 - t0)
-            half_kick = (w * h / 2) * torque
-            omega = inertia.solve(inertia.apply(omega) + half_kick)
+            half = w * h / 2
+            omega = inertia.solve(inertia.apply(omega) + half * torque)
             q, omega = self.flow(body, w * h, q, omega)
             torque = access.torque(t_end, q, omega, args, kicked)
-            omega = inertia.solve(inertia.apply(omega) + (w * h / 2) * torque)
+            omega = inertia.solve(inertia.apply(omega) + half * torque)
         y1 = State(q, omega)
         return y1, None, dict(y0=y0, y1=y1), torque, dfx.RESULTS.successful
