@@ -60,7 +60,7 @@ def test_same_numbers_as_general_path(method, torque):
     assert float(jnp.min(jnp.abs(fast.q[-1] - state.q))) > 1e-3 or torque == "free"
 
 
-@pytest.mark.parametrize("method", ["rk4", "no_squish"])
+@pytest.mark.parametrize("method", ["rk4", pytest.param("no_squish", marks=pytest.mark.slow)])
 def test_gradient_matches_general_path(method):
     body, state = _bodies()["torques"], _state()
 

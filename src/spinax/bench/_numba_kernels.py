@@ -6,6 +6,7 @@ stride and vectorises (``fastmath``). 512-bit vectors need ``NUMBA_CPU_FEATURES`
 numba loads (``enable_wide_vectors``). numba is an optional benchmark dependency.
 """
 
+import functools
 import os
 
 BLOCK = 256
@@ -32,6 +33,7 @@ def enable_wide_vectors() -> str | None:
     return os.environ["NUMBA_CPU_FEATURES"]
 
 
+@functools.cache
 def kernels():
     """``(rk4, no_squish)``: ``kernel(y (7, N), moments (3,), dt, steps)`` steps y in place."""
     import numba

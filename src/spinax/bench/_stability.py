@@ -106,7 +106,7 @@ def long_run(quick: bool, steps: int | None = None, dt: float = 1e-2):
         except Exception as error:
             print(f"  long run: {label} failed: {str(error)[:100]}")
             continue
-        energy = jnp.max(jnp.abs(kinetic_energy(sol.ys, scene.body) / energy0 - 1), axis=-1)
+        energy = jnp.max(jnp.abs(kinetic_energy(sol.ys, scene.body) / energy0[None] - 1), axis=-1)
         norm = jnp.max(quaternion_norm_error(sol.ys.q), axis=-1)
         curves[label] = (np.asarray(energy), np.asarray(norm))
     return np.asarray(ts), curves

@@ -37,8 +37,8 @@ def scene_rows(name: str, quick: bool) -> list[tuple]:
     t0, t1 = scene.span
     reference = scene.reference(t1)
     bodies = math.prod(scene.state0.batch_shape) or 1
-    step_counts = (32, 128) if quick else tuple(16 * 2**k for k in range(8))
-    tolerances = (1e-5, 1e-8) if quick else (1e-4, 1e-6, 1e-8, 1e-10, 1e-12)
+    step_counts = (32, 128) if quick else tuple(16 * 2**k for k in range(6))
+    tolerances = (1e-5, 1e-8) if quick else (1e-4, 1e-7, 1e-10, 1e-12)
     rows = []
 
     def record(label, mode, knob, solve, per_step):

@@ -31,7 +31,7 @@ def gimbal_lock() -> Scene:
 
     def reference(t):
         t = jnp.asarray(t)
-        q = quaternion.from_rotvec(t[..., None] * omega)
+        q = quaternion.from_rotvec(t[..., None] * omega.reshape((1,) * t.ndim + (3,)))
         return State(q, jnp.broadcast_to(omega, (*q.shape[:-1], 3)))
 
     return Scene(

@@ -1,0 +1,107 @@
+"""spinax.bench at tiny sizes: the files are written, tables well-formed, numbers finite.
+
+Benchmarks measure; these tests only check that each benchmark runs end to end and reports
+sane numbers (a smoke test, not a timing). One solver each keeps the compilations few.
+"""
+
+import math
+
+import jax.numpy as jnp
+import pytest
+
+import spinax
+from spinax.bench import _stability, _throughput, _work_precision, main
+
+
+def _table(text: str, title: str) -> list[list[str]]:
+    """The rows (cells) of the first Markdown table after the heading ``title``."""
+    rows = []
+    for line in text.split(title, 1)[1].splitlines():
+        if not line.startswith("|"):
+            if rows:
+                break
+            continue
+        if not line.startswith("| ---"):
+            rows.append([cell.strip() for cell in line.strip("|").split(" | ")])
+    return rows
+
+
+@pytest.fixture
+def one_solver(monkeypatch):
+    """Every benchmark compares renormalised RK4 alone (fixed) and no adaptive method."""
+    only = lambda quick: {"RK4 (renormalised)": spinax.Renormalise(spinax.solvers.RK4())}
+    for module in (_work_precision, _stability):
+        monkeypatch.setattr(module, "fixed_step", only)
+    monkeypatch.setattr(_work_precision, "adaptive", lambda quick: {})
+
+
+def test_throughput_tiny(tmp_path):
+    peers = {_throughput.FAST, _throughput.DIFFRAX, _throughput.NUMPY}
+    (path,) = _throughput.run(tmp_path, quick=True, sizes=(4,), peers=peers, extras=False)
+    text = path.read_text()
+    rows = _table(text, "# Throughput")
+    assert rows[0][:6] == ["implementation", "method", "dtype", "N", "steps", "particle-steps/s"]
+    body = rows[1:]
+    assert {r[0] for r in body} == peers
+    for r in body:
+        assert math.isfinite(float(r[5])) and float(r[5]) > 0, r
+    ratios = _table(text, "## Ratios")
+    assert ratios[0][:5] == ["method", "dtype", "N", "against", "fast / against"]
+    assert all(float(r[4]) > 0 for r in ratios[1:] if r[1] == "float64" and r[0] == "rk4")
+    assert "## Machine" in text
+
+
+def test_work_precision_tiny(tmp_path, one_solver):
+    paths = _work_precision.run(tmp_path, quick=True, names=("gimbal_lock",))
+    assert {p.name for p in paths} == {"work_precision.md", "wp_gimbal_lock.png"}
+    assert (tmp_path / "wp_gimbal_lock.png").stat().st_size > 1000
+    rows = _table((tmp_path / "work_precision.md").read_text(), "## gimbal_lock")
+    assert rows[0][:5] == ["method", "dt or rtol", "steps", "angle error", "ω error"]
+    (coarse, fine) = rows[1:]
+    assert int(coarse[2]) == 32 and int(fine[2]) == 128
+    # RK4 is fourth order: 4× the steps, ~256× smaller error (well above 50×)
+    assert float(fine[3]) < float(coarse[3]) / 50 and float(coarse[3]) < 1e-4
+    assert float(coarse[6]) == 4 * 32
+
+
+def test_largest_stable_step_of_rk4_under_damping():
+    # RK4's real-axis stability limit is γh = 2.785 (integrators.md §7.5)
+    body = spinax.RigidBody(
+        spinax.PrincipalMoments(jnp.asarray([1.0, 2.0, 3.0])), spinax.ProportionalDamping(10.0)
+    )
+    state = spinax.State(jnp.asarray([1.0, 0.0, 0.0, 0.0]), jnp.asarray([1.0, -2.0, 3.0]))
+    norm0 = float(jnp.linalg.norm(state.omega))
+    stable = lambda y: jnp.all(jnp.isfinite(y.q)) & (jnp.linalg.norm(y.omega) <= norm0)
+    solver = spinax.Renormalise(spinax.solvers.RK4())
+    products = (1.0, 2.0, 2.7, 2.9, 4.0)
+    assert _stability._largest_stable(solver, body, state, products, 10.0, stable) == 2.7
+
+
+@pytest.mark.slow
+def test_stability_tiny(tmp_path, one_solver, monkeypatch):
+    monkeypatch.setattr(_stability, "STEPS", 50)
+    paths = _stability.run(tmp_path, quick=True)
+    names = {p.name for p in paths}
+    assert names == {
+        "stability.md", "stability_steps.png", "stability_long_run.png", "stability_gimbal_lock.png"
+    }  # fmt: skip
+    text = (tmp_path / "stability.md").read_text()
+    limits = _table(text, "## Largest stable step")[1:]
+    # RK4's real-axis limit is γh = 2.785: the grid's last stable point lies below it
+    damped = [r for r in limits if r[1].startswith("γh")]
+    assert damped and 1 <= float(damped[0][3]) < 2.785
+    gimbal = {r[0]: float(r[1]) for r in _table(text, "## Gimbal lock")[1:]}
+    assert gimbal["quaternion, RK4 dt 0.01"] < 1e-8
+    assert gimbal["Euler XYZ, RK4 dt 0.01"] > 1e3 * gimbal["quaternion, RK4 dt 0.01"]
+
+
+def test_main_rejects_unknown_benchmark(capsys):
+    with pytest.raises(SystemExit):
+        main(["speed", "--out", "x"])
+    assert "invalid choice" in capsys.readouterr().err
+
+
+def test_fast_path_default_dtype_is_kept():
+    # the throughput scene's state goes through the fast path in the dtype asked for
+    body, state = _throughput._state(2, jnp.float32)
+    assert state.q.dtype == jnp.float32 and body.inertia.moments.dtype == jnp.float32
