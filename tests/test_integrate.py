@@ -1,5 +1,6 @@
 """spinax.integrate: closed forms, Dzhanibekov flip, batches, gradients, failures, compilation."""
 
+import logging
 from typing import ClassVar
 
 import diffrax as dfx
@@ -61,13 +62,18 @@ def test_symmetric_tops_tsit5_matches_closed_forms():
     _check_tops(sol, 1e-9)
 
 
+def _tops_exact(moments, t1, ts):
+    body = spinax.RigidBody(spinax.PrincipalMoments(moments))
+    return spinax.integrate(body, _tops_state0(), 0.0, t1, saveat=dfx.SaveAt(ts=ts, dense=True))
+
+
 def test_symmetric_tops_exact_path_matches_closed_forms():
-    sol = spinax.integrate(
-        spinax.RigidBody(_TOPS), _tops_state0(), 0.0, 20.0, saveat=dfx.SaveAt(ts=_TS)
-    )
+    sol = _tops_exact(_TOPS.moments, 20.0, _TS)
     assert sol.stats["method"] == "exact free motion"
     assert int(sol.stats["num_steps"]) == 0
     _check_tops(sol, 1e-12)
+    # Dense output is the closed form too (a scalar time against the saved (T,) times).
+    np.testing.assert_allclose(sol.evaluate(_TS[7]).q, sol.ys.q[7], rtol=0, atol=1e-14)
 
 
 # --- item 3: the Dzhanibekov flip ---
@@ -351,26 +357,30 @@ def test_new_numeric_values_do_not_recompile():
     assert not np.allclose(first, second)
 
 
-def test_exact_path_does_not_recompile_and_evaluates_densely():
-    calls = [0]
+class _Messages(logging.Handler):
+    def __init__(self):
+        super().__init__()
+        self.messages = []
 
-    def save(t, y, args):
-        calls[0] += 1
-        return y
+    def emit(self, record):
+        self.messages.append(record.getMessage())
 
-    def run(moments, t1):
-        body = spinax.RigidBody(spinax.PrincipalMoments(moments))
-        return spinax.integrate(
-            body, _DZH_STATE0, 0.0, t1, saveat=dfx.SaveAt(t1=True, dense=True, fn=save)
-        )
 
-    sol = run(jnp.array([1.0, 2.0, 3.0]), 1.0)
-    traced = calls[0]
-    sol2 = run(jnp.array([1.5, 2.0, 3.0]), 2.0)
-    assert calls[0] == traced
-    assert sol2.stats["method"] == "exact free motion"
-    # The same closed form at a scalar time and at a (1,) time: equal to a few ulp of fusion.
-    np.testing.assert_allclose(sol.evaluate(1.0).q, sol.ys.q[0], rtol=0, atol=1e-14)
+def test_exact_path_does_not_recompile():
+    recorder = _Messages()
+    logger = logging.getLogger("jax")
+    logger.addHandler(recorder)
+    try:
+        with jax.log_compiles():
+            _tops_exact(_TOPS.moments, 20.0, _TS)
+            before = len(recorder.messages)
+            sol = _tops_exact(_TOPS.moments * 1.5, 25.0, _TS * 1.25)
+    finally:
+        logger.removeHandler(recorder)
+    new = [m for m in recorder.messages[before:] if m.startswith("Compiling") and "_exact" in m]
+    assert new == []
+    assert sol.stats["method"] == "exact free motion"
+    np.testing.assert_allclose(sol.ts, _TS * 1.25)
 
 
 def test_backwards_in_time_returns_to_the_start():
