@@ -59,6 +59,37 @@ def test_dexpinv_inverts_the_derivative_of_exp(scale):
     np.testing.assert_allclose(dexpinv(sigma, omega), v, rtol=0, atol=2e-15)
 
 
+# --- dense output ------------------------------------------------------------------------------
+
+
+def test_dense_output_is_the_lie_euler_arc():
+    """Lie–Euler moves q along ``q_n ⊗ Exp(s h ω_n)``, exactly the slerp arc of the dense output:
+    ``SaveAt(ts)`` inside a step gives it to round-off, and ω interpolates linearly."""
+    dt = jnp.asarray(0.1)
+    ts = jnp.array([0.05, 0.1, 0.37])
+    ys = dfx.diffeqsolve(
+        spinax.RigidBodyTerm(DRIVEN),
+        solvers.LieEuler(),
+        0.0,
+        0.5,
+        dt,
+        STATE0,
+        saveat=dfx.SaveAt(ts=ts),
+    ).ys
+    y1, y3, y4 = (run(solvers.LieEuler(), DRIVEN, STATE0, dt, jnp.asarray(n)) for n in (1, 3, 4))
+    np.testing.assert_allclose(
+        ys.q[0],
+        quaternion.multiply(STATE0.q, quaternion.from_rotvec(0.05 * STATE0.omega)),
+        atol=1e-15,
+    )
+    np.testing.assert_allclose(ys.q[1], y1.q, atol=1e-15)
+    np.testing.assert_allclose(ys.omega[1], y1.omega, atol=1e-15)
+    np.testing.assert_allclose(
+        ys.q[2], quaternion.multiply(y3.q, quaternion.from_rotvec(0.07 * y3.omega)), atol=1e-14
+    )
+    np.testing.assert_allclose(ys.omega[2], y3.omega + 0.7 * (y4.omega - y3.omega), atol=1e-14)
+
+
 # --- ExactFreeSplitting, jax-md, angular momentum -----------------------------------------------
 
 
