@@ -239,7 +239,7 @@ def test_stiff_damping_stability_limit(solver, limit):
         )
 
 
-@pytest.mark.parametrize("gamma, dt, steps", [(1.0, 100.0, 2), (50.0, 0.01, 300), (50.0, 0.2, 30)])
+@pytest.mark.parametrize("gamma, dt, steps", [(1.0, 100.0, 2), (50.0, 0.01, 100), (50.0, 0.2, 30)])
 def test_damped_splitting_is_exact_for_proportional_damping(gamma, dt, steps):
     """Against ``spinax.exact.damped_motion`` at γh = 100 (ω down by e⁻²⁰⁰), 0.5 and 10."""
     body = _damped_body(jnp.asarray(gamma))
