@@ -3,6 +3,7 @@
 from . import analysis as analysis
 from . import euler as euler
 from . import exact as exact
+from . import fit as fit
 from . import io as io
 from . import matrix as matrix
 from . import quaternion as quaternion
