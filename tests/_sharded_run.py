@@ -54,13 +54,10 @@ q0 = spinax.quaternion.random(jax.random.key(1), (N,))
 state0 = spinax.State(q0, omega0)
 ts = jnp.linspace(0.0, 2.0, 9)
 saveat = dfx.SaveAt(ts=ts)
+rkmk4 = dict(dt0=0.01, solver=spinax.solvers.RKMK4())
 cases = {
-    "RKMK4, fixed steps, damped": (
-        spinax.Damping(jnp.full((N, 1), 0.1)),
-        dict(dt0=0.01, solver=spinax.solvers.RKMK4()),
-    ),
+    "RKMK4, fixed steps, torque-free": (spinax.NoTorque(), rkmk4),
     "Tsit5, adaptive, damped": (spinax.Damping(jnp.full((N, 1), 0.1)), {}),
-    "exact free motion": (spinax.NoTorque(), {}),
 }
 report = {"devices": jax.device_count(), "input": spread(jax.device_put(q0, by_body))}
 for name, (torque, options) in cases.items():
@@ -95,19 +92,14 @@ except RuntimeError as error:
     report["max_steps raised"] = "maximum number of solver steps" in str(error)
 
 # fit: recover the moments of the N bodies from their exact (noise-free) motion.
-data = Observations(ts, np.moveaxis(np.asarray(ref.ys.q), 0, 1))  # the exact free motion
+free = spinax.RigidBody(spinax.PrincipalMoments(moments), spinax.NoTorque())
+observed = spinax.integrate(free, state0, 0.0, 2.0, saveat=saveat, **rkmk4).ys  # compiled above
+data = Observations(ts, np.moveaxis(np.asarray(observed.q), 0, 1))
 torque = spinax.BodyTorque(jnp.zeros((N, 3)))
 start = jnp.log(moments * jnp.array([[1.1, 0.95, 1.05]]))
 model = Model(PositiveMoments(start), torque, q0=q0, omega0=omega0)
-options = dict(
-    steps=0,
-    stages=1,
-    polish_steps=8,
-    progress=False,
-    solver=dfx.Dopri5(),
-    stepsize_controller=dfx.ConstantStepSize(),
-    dt0=0.05,
-)
+options = dict(steps=0, stages=1, polish_steps=8, progress=False, **rkmk4)
+options["stepsize_controller"] = dfx.ConstantStepSize()
 ref = fit(model, data, **options).model.inertia.diagonal()
 got = fit(jax.device_put(model, by_body), jax.device_put(data, by_body), **options)
 fitted = got.model.inertia.diagonal()

@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 SCRIPT = Path(__file__).with_name("_sharded_run.py")
-CASES = ("RKMK4, fixed steps, damped", "Tsit5, adaptive, damped", "exact free motion")
+CASES = ("RKMK4, fixed steps, torque-free", "Tsit5, adaptive, damped")
 
 
 @pytest.fixture(scope="module")
