@@ -42,6 +42,7 @@ def _parser() -> argparse.ArgumentParser:
 
     demo = commands.add_parser(
         "demo",
+        prog="spinax demo",
         help="the demo: tumbling bodies vs the exact solution",
         description="Integrate a batch of tumbling bodies (spins near each principal axis, "
         "including the unstable intermediate axis that flips) with three solvers, compare "
@@ -53,12 +54,18 @@ def _parser() -> argparse.ArgumentParser:
 
     simulate = commands.add_parser(
         "simulate",
+        prog="spinax simulate",
         help="run a scene file or a built-in scene",
         description="Integrate a scene and save the trajectory. SCENE is a .toml or .json "
         "file (tables inertia, torque, initial, time, solver, output; see 'spinax simulate "
         "--example') or the name of a built-in scene ('spinax simulate --list').",
     )
-    simulate.add_argument("scene", nargs="?", metavar="SCENE_OR_FILE")
+    simulate.add_argument(
+        "scene",
+        nargs="?",
+        metavar="SCENE_OR_FILE",
+        help="a .toml/.json scene file or a built-in name",
+    )
     simulate.add_argument("--out", help="trajectory file (.npz or .csv); overrides output.path")
     simulate.add_argument("--list", action="store_true", help="list the built-in scenes")
     simulate.add_argument(
@@ -67,6 +74,7 @@ def _parser() -> argparse.ArgumentParser:
 
     commands.add_parser(
         "lecture",
+        prog="spinax lecture",
         help="the lecture's worked examples",
         description="Print the results of the lecture's eight worked examples (DESIGN.md), "
         "computed with spinax, including the quaternion-rate erratum of example 7.",
