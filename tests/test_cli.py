@@ -183,6 +183,11 @@ BAD = [
         "initial",
         "different batch sizes [2, 3]",
     ),
+    (
+        {"torque.type": "body", "torque.value": [[0.0, 0, 1]] * 2},
+        "initial",
+        "inertia, torque and initial give different batch sizes [2, 3]",
+    ),
 ]
 
 

@@ -37,6 +37,7 @@ import numpy as np
 
 TORQUE_TYPES = ("none", "body", "global", "damping", "proportional_damping", "gravity")
 _INERTIA_KINDS = ("moments", "tensor", "sphere", "transverse")
+_RANKS = {"moments": 1, "tensor": 2, "value": 1, "offset": 1, "g": 1}  # axes per body
 _TABLES = ("name", "description", "inertia", "torque", "initial", "time", "solver", "output")
 
 
@@ -188,7 +189,7 @@ def _positive_number(table: dict, key: str, default: float | None, field: str) -
     return float(value)
 
 
-def _initial(table: dict, inertia: dict) -> tuple[np.ndarray, np.ndarray]:
+def _initial(table: dict, inertia: dict, torque: dict) -> tuple[np.ndarray, np.ndarray]:
     _unknown(table, ("q", "omega"), "initial")
     if "omega" not in table:
         raise SceneError("initial.omega", "missing (body-frame angular velocity, rad/s)")
@@ -197,19 +198,16 @@ def _initial(table: dict, inertia: dict) -> tuple[np.ndarray, np.ndarray]:
     norm = np.linalg.norm(q, axis=-1)
     if not np.all(np.abs(norm - 1) < 1e-6):
         raise SceneError("initial.q", f"must be unit quaternions (scalar first); norms {norm}")
-    leading = [(omega, 1), (q, 1)] + [(v, _rank(k)) for k, v in inertia.items()]
+    parameters = {**inertia, **{k: v for k, v in torque.items() if k != "type"}}
+    leading = [(omega, 1), (q, 1)] + [(v, _RANKS.get(k, 0)) for k, v in parameters.items()]
     sizes = {x.shape[0] for x, rank in leading if x.ndim > rank}
     if len(sizes) > 1:
         raise SceneError(
-            "initial", f"inertia and initial give different batch sizes {sorted(sizes)}"
+            "initial", f"inertia, torque and initial give different batch sizes {sorted(sizes)}"
         )
     batch = (sizes.pop(),) if sizes else ()
     q = np.broadcast_to(q / norm[..., None], (*batch, 4))
     return q, np.broadcast_to(omega, (*batch, 3))
-
-
-def _rank(kind: str) -> int:
-    return {"moments": 1, "tensor": 2}.get(kind, 0)
 
 
 def parse_scene(raw: dict[str, Any], default_name: str = "scene") -> Scene:
@@ -219,7 +217,7 @@ def parse_scene(raw: dict[str, Any], default_name: str = "scene") -> Scene:
     _unknown(raw, _TABLES, "")
     inertia = _inertia(_table(raw, "inertia", required=False) or {"moments": [1.0, 2.0, 3.0]})
     torque = _torque(_table(raw, "torque", required=False))
-    q0, omega0 = _initial(_table(raw, "initial", required=True), inertia)
+    q0, omega0 = _initial(_table(raw, "initial", required=True), inertia, torque)
     ts = _times(_table(raw, "time", required=True))
     solver = _table(raw, "solver", required=False)
     _unknown(solver, ("name", "dt", "rtol", "atol"), "solver")
