@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import spinax
 from spinax.cli import main
 from spinax.cli._builtin import BUILTIN, EXAMPLE_TOML
 from spinax.cli._scene import parse_scene
@@ -152,6 +153,20 @@ def test_simulate_builtin_scene_and_extxyz(tmp_path, capsys):
     lines = (tmp_path / "r.xyz").read_text().splitlines()
     assert len(lines) == 201 * (3 + 2) and lines[0] == "3"
     assert load_trajectory(tmp_path / "r.csv")["q"].shape == (3, 201, 4)
+
+
+def test_benchmark_scenes_are_built_in(capsys):
+    from spinax import scenes
+    from spinax.cli._simulate import _load
+
+    assert main(["simulate", "--list"]) == 0
+    listed = {line.split()[0] for line in capsys.readouterr().out.splitlines()}
+    assert listed == set(BUILTIN) | set(scenes.SCENES)
+    scene = _load("dzhanibekov")
+    body, state0 = scene.built
+    assert isinstance(state0, spinax.State) and state0.q.dtype == np.float64
+    assert isinstance(body, spinax.RigidBody) and scene.solver == "auto" and scene.ts.size == 101
+    np.testing.assert_array_equal(scene.omega0, np.asarray(scenes.dzhanibekov().state0.omega))
 
 
 def test_example_scene_is_valid_and_documented(capsys):

@@ -1,8 +1,8 @@
-"""Built-in scenes for ``spinax simulate NAME``, written as scene tables (the file format)."""
+"""Built-in scenes for ``spinax simulate NAME``, written as scene tables (the file format).
+
+The benchmark scenes of ``spinax.scenes`` (``SCENES``) are built in too (``_simulate``)."""
 
 from typing import Any
-
-from ..scenes import del_valle
 
 EXAMPLE_TOML = """\
 # A spinax scene: three bricks spun near their major, intermediate and minor axes.
@@ -48,33 +48,5 @@ BUILTIN: dict[str, dict[str, Any]] = {
         "time": {"t0": 0.0, "t1": 20.0, "saves": 201},
         "solver": {"name": "RKMK4", "dt": 0.01},
         "output": {"path": "tennis-racket-stepped.npz"},
-    },
-    "heavy-top": {
-        "description": "a symmetric top precessing under gravity about its pivot; Tsit5",
-        "inertia": {"transverse": 1.0, "axial": 0.4},
-        "torque": {"type": "gravity", "mass": 1.0, "offset": [0.0, 0.0, 0.1]},
-        "initial": {
-            "q": [0.9961946980917455, 0.08715574274765817, 0.0, 0.0],
-            "omega": [0.0, 0.0, 20.0],
-        },
-        "time": {"t0": 0.0, "t1": 5.0, "saves": 101},
-        "output": {"path": "heavy-top.npz"},
-    },
-    "damped": {
-        "description": "three bodies slowing under T = -γ I ω (γ = 0.2); exact",
-        "inertia": {"moments": [1.0, 2.0, 3.0]},
-        "torque": {"type": "proportional_damping", "gamma": 0.2},
-        "initial": {"omega": _FLIP_OMEGA},
-        "time": {"t0": 0.0, "t1": 10.0, "saves": 101},
-        "output": {"path": "damped.npz"},
-    },
-    "del-valle-cylinder": {
-        "description": "del Valle et al. (2024): a steel cylinder spun up by a body torque; Spiral",
-        "inertia": {"moments": list(del_valle.cylinder_moments())},
-        "torque": {"type": "body", "value": [del_valle.TORQUE, 0.0, 0.0]},
-        "initial": {"omega": list(del_valle.OMEGA0)},
-        "time": {"t0": 0.0, "t1": del_valle.T_END, "saves": 201},
-        "solver": {"name": "Spiral", "dt": 1e-3},
-        "output": {"path": "del-valle-cylinder.npz"},
     },
 }

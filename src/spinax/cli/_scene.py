@@ -64,6 +64,7 @@ class Scene:
     rtol: float
     atol: float
     output: dict[str, str]
+    built: tuple | None = None  # (body, state0) of a ``spinax.scenes`` scene, built already
 
 
 def read_scene_file(path: str | Path) -> dict[str, Any]:

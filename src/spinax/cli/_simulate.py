@@ -101,8 +101,11 @@ def simulate(scene: Scene) -> Run:
     jax.config.update("jax_enable_x64", True)
     from .. import RigidBody, State, integrate
 
-    body = RigidBody(_inertia(scene), _torque(scene))
-    state0 = State(jnp.asarray(scene.q0), jnp.asarray(scene.omega0))
+    if scene.built is None:
+        body = RigidBody(_inertia(scene), _torque(scene))
+        state0 = State(jnp.asarray(scene.q0), jnp.asarray(scene.omega0))
+    else:
+        body, state0 = scene.built
     solver = solver_from_name(scene.solver)
     ts = jnp.asarray(scene.ts)
     span = float(scene.ts[-1] - scene.ts[0])
@@ -154,14 +157,39 @@ def write_run(run: Run, out: str | None) -> list[Path]:
     return written
 
 
+def _benchmark_scene(name: str) -> Scene:
+    """A ``spinax.scenes`` benchmark scene: its body and state, 101 saved times over its span,
+    the default solver (exact where a closed form exists)."""
+    from .. import scenes
+
+    made = scenes.scene(name)
+    return Scene(
+        name=name,
+        inertia={},
+        torque={},
+        q0=np.asarray(made.state0.q),
+        omega0=np.asarray(made.state0.omega),
+        ts=np.linspace(*made.span, 101),
+        solver="auto",
+        dt=None,
+        rtol=1e-8,
+        atol=1e-8,
+        output={},
+        built=(made.body, made.state0),
+    )
+
+
 def _load(scene_or_file: str) -> Scene:
+    from .. import scenes
     from ._builtin import BUILTIN
 
     if scene_or_file in BUILTIN:
         return parse_scene(BUILTIN[scene_or_file], default_name=scene_or_file)
+    if scene_or_file in scenes.SCENES:
+        return _benchmark_scene(scene_or_file)
     path = Path(scene_or_file)
     if path.suffix not in (".toml", ".json"):
-        names = ", ".join(BUILTIN)
+        names = ", ".join([*BUILTIN, *scenes.SCENES])
         raise SceneError(
             "file",
             f"{scene_or_file!r} is neither a .toml/.json file nor a built-in scene ({names})",
@@ -194,8 +222,12 @@ def run_simulate(scene_or_file: str | None, *, out=None, list_=False, example=Fa
     from ._builtin import BUILTIN, EXAMPLE_TOML
 
     if list_:
+        from .. import scenes
+
         for name, raw in BUILTIN.items():
             print(f"{name:24s}{raw['description']}")
+        for name in scenes.SCENES:
+            print(f"{name:24s}benchmark scene (spinax.scenes.{name})")
         return 0
     if example:
         print(EXAMPLE_TOML, end="")
@@ -203,6 +235,9 @@ def run_simulate(scene_or_file: str | None, *, out=None, list_=False, example=Fa
     if scene_or_file is None:
         print("spinax simulate: give a scene file or a built-in name (--list)", file=sys.stderr)
         return 2
+    import jax
+
+    jax.config.update("jax_enable_x64", True)  # before any scene builds its arrays
     try:
         run = simulate(_load(scene_or_file))
         written = write_run(run, out)
