@@ -240,6 +240,7 @@ def test_simulate_solver_without_error_estimate_needs_dt(tmp_path, capsys):
 
 
 def test_demo_writes_table_and_charts(tmp_path, capsys):
+    pytest.importorskip("matplotlib")
     out = tmp_path / "demo"
     assert main(["demo", "--out", str(out)]) == 0
     text = capsys.readouterr().out

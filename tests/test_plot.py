@@ -3,15 +3,15 @@ missing matplotlib gives an ImportError that says how to install it."""
 
 import sys
 
-import matplotlib
 import numpy as np
 import pytest
 
+matplotlib = pytest.importorskip("matplotlib")
 matplotlib.use("Agg")
-from matplotlib.figure import Figure
+from matplotlib.figure import Figure  # noqa: E402
 
-import spinax
-from spinax import plot
+import spinax  # noqa: E402
+from spinax import plot  # noqa: E402
 
 T = np.linspace(0.0, 1.0, 11)
 EPS = 1e-3
