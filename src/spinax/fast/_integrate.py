@@ -13,7 +13,7 @@ from jaxtyping import Array, ArrayLike, Float, Real
 
 from ..models import RigidBody, State
 from ._schemes import no_squish_step, rk4_step
-from ._soa import join_state, moments, split_state
+from ._soa import euler_coefficients, join_state, moments, split_state
 from ._torque import soa_torque
 
 METHODS = ("rk4", "no_squish")
@@ -176,11 +176,12 @@ def _run(dynamic, q, omega, times, *, static, method, batch_shape, first, every,
         return t_next
 
     if method == "rk4":
+        euler = euler_coefficients(inertia)
 
         def step(_, carry):
             t, q, omega = carry
             t_next = next_time(t)
-            q, omega = rk4_step(torque, inertia, t, t_next, q, omega)
+            q, omega = rk4_step(torque, euler, t, t_next, q, omega)
             return t_next, q, omega
 
         carry = (t0, q, omega)

@@ -8,27 +8,34 @@ from typing import Any
 
 import jax.numpy as jnp
 
-from ._soa import Quat, Vec, conjugate, euler_equations, kinematics, multiply, normalise, sincos
+from ._soa import (
+    EulerCoefficients,
+    Quat,
+    Vec,
+    conjugate,
+    euler_equations,
+    kinematics,
+    multiply,
+    normalise,
+    sincos,
+)
 from ._torque import SoaTorque
-
-# Kutta's classical tableau (Z. Math. Phys. 46, 435 (1901)), as spinax.solvers.RK4.
-_A = ((0.5,), (0.0, 0.5), (0.0, 0.0, 1.0))
-_C = (0.5, 0.5, 1.0)
-_B = (1 / 6, 1 / 3, 1 / 3, 1 / 6)
 
 # Miller et al.'s free-rotor sequence: body axis (0-based) and fraction of the step.
 _ROTOR = ((2, 0.5), (1, 0.5), (0, 1.0), (1, 0.5), (2, 0.5))
 
 
 def rk4_step(
-    torque: SoaTorque, moments: Vec, t: Any, t_next: Any, q: Quat, omega: Vec
+    torque: SoaTorque, euler: EulerCoefficients, t: Any, t_next: Any, q: Quat, omega: Vec
 ) -> tuple[Quat, Vec]:
     """Classical RK4 on ``y = (q, ω) ∈ R⁷``, then ``q ← q / |q|``.
 
-    With ``h = t_next − t``: stages ``kᵢ = h f(t + cᵢ h, y + Σⱼ aᵢⱼ kⱼ)``,
-    ``y₁ = y + Σᵢ bᵢ kᵢ``, ``f = (½ q ⊗ [0, ω], I⁻¹(T − ω × I ω))``; four torque
-    evaluations. The projection is Hairer, Lubich & Wanner, *Geometric Numerical
-    Integration* (2006), §IV.4.
+    With ``h = t_next − t``: ``fᵢ = f(t + cᵢ h, y + h Σⱼ aᵢⱼ fⱼ)``,
+    ``y₁ = y + (h/6)(f₁ + 2f₂ + 2f₃ + f₄)``, ``f = (½ q ⊗ [0, ω], I⁻¹(T − ω × I ω))``
+    (Kutta, Z. Math. Phys. 46, 435 (1901)); four torque evaluations. The projection is
+    Hairer, Lubich & Wanner, *Geometric Numerical Integration* (2006), §IV.4. Written out
+    rather than through a tableau so that XLA sees the sparse coefficients (diffrax's generic
+    stage sums are what performance.md found slow).
     """
     span = t_next - t
     h = span.astype(omega[0].dtype)
@@ -36,18 +43,19 @@ def rk4_step(
 
     def f(t_stage, y):
         qs, ws = y[:4], y[4:]
-        dq = kinematics(qs, ws)
-        dw = euler_equations(moments, ws, torque(t_stage, qs, ws))
-        return tuple(h * d for d in (*dq, *dw))
+        return (*kinematics(qs, ws), *euler_equations(euler, ws, torque(t_stage, qs, ws)))
 
-    ks = [f(t, y0)]
-    for a_row, c in zip(_A, _C, strict=True):
-        y = tuple(
-            y0[i] + sum(a * k[i] for a, k in zip(a_row, ks, strict=True) if a != 0)
-            for i in range(7)
-        )
-        ks.append(f(t + c * span, y))
-    y1 = tuple(y0[i] + sum(b * k[i] for b, k in zip(_B, ks, strict=True)) for i in range(7))
+    def shifted(scale, k):
+        return tuple(a + scale * b for a, b in zip(y0, k, strict=True))
+
+    f1 = f(t, y0)
+    f2 = f(t + 0.5 * span, shifted(0.5 * h, f1))
+    f3 = f(t + 0.5 * span, shifted(0.5 * h, f2))
+    f4 = f(t_next, shifted(h, f3))
+    y1 = tuple(
+        y + (h / 6) * (a + 2 * b + 2 * c + d)
+        for y, a, b, c, d in zip(y0, f1, f2, f3, f4, strict=True)
+    )
     return normalise(y1[:4]), y1[4:]
 
 

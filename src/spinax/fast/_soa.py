@@ -10,6 +10,7 @@ or ``(M,)`` arrays.
 """
 
 import math
+from typing import NamedTuple
 
 import jax.numpy as jnp
 from jax import lax
@@ -103,13 +104,37 @@ def rotate(q: Quat, v: Vec) -> Vec:
     return tuple(v[i] + q[0] * t[i] + c[i] for i in range(3))
 
 
-def euler_equations(moments: Vec, omega: Vec, torque: Vec | None) -> Vec:
-    """``ω̇^B = I⁻¹ (T^B − ω × I ω)`` for principal moments; ``torque=None`` means zero."""
-    gyro = cross(omega, tuple(m * w for m, w in zip(moments, omega, strict=True)))
-    inverse = tuple(1 / m for m in moments)
+class EulerCoefficients(NamedTuple):
+    """Loop invariants of Euler's equations for principal moments, computed once per run.
+
+    ``gyro = ((I2 − I3)/I1, (I3 − I1)/I2, (I1 − I2)/I3)`` and ``inverse = (1/I1, 1/I2, 1/I3)``:
+    inside the step only multiplications remain. A division per component and stage was half
+    the cost of the fused RK4 step (XLA does not duplicate divisions into its fusions).
+    """
+
+    gyro: Vec
+    inverse: Vec
+
+
+def euler_coefficients(moments: Vec) -> EulerCoefficients:
+    """The coefficients of ``euler_equations`` for moments ``(I1, I2, I3)``."""
+    i1, i2, i3 = moments
+    return EulerCoefficients((
+        (i2 - i3) / i1, (i3 - i1) / i2, (i1 - i2) / i3
+    ), (1 / i1, 1 / i2, 1 / i3))  # fmt: skip
+
+
+def euler_equations(c: EulerCoefficients, omega: Vec, torque: Vec | None) -> Vec:
+    """``ω̇^B = I⁻¹ (T^B − ω × I ω)`` in principal axes, Euler's component form
+    ``ω̇1 = (I2 − I3)/I1 ω2 ω3 + T1/I1`` and cyclic; ``torque=None`` means zero.
+
+    The same value as ``spinax.euler_equations`` to a few ulps (different rounding order).
+    """
+    w1, w2, w3 = omega
+    gyro = (c.gyro[0] * (w2 * w3), c.gyro[1] * (w3 * w1), c.gyro[2] * (w1 * w2))
     if torque is None:
-        return tuple(-g * r for g, r in zip(gyro, inverse, strict=True))
-    return tuple((t - g) * r for t, g, r in zip(torque, gyro, inverse, strict=True))
+        return gyro
+    return tuple(g + r * t for g, r, t in zip(gyro, c.inverse, torque, strict=True))
 
 
 def normalise(q: Quat) -> Quat:
