@@ -4,7 +4,6 @@ backpropagation memory with a fixed checkpoint count."""
 import time
 
 import diffrax as dfx
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 
@@ -104,15 +103,15 @@ def backprop_report(steps=(10_000, 100_000), checkpoints: int = 100, bodies: int
             return jnp.sum(sol.ys.omega**2)
 
         moments = jnp.asarray([1.0, 2.0, 3.0])
-        grad = eqx.filter_grad(loss)
+        grad = jax.grad(loss)
         size = xla_bytes(grad, moments)
         start = time.perf_counter()
-        jax.block_until_ready(eqx.filter_jit(grad)(moments))
+        jax.block_until_ready(jax.jit(grad)(moments))
         rows.append(
             (n, checkpoints, size / 1e6 if size else float("nan"), time.perf_counter() - start)
         )
     ratio = rows[-1][2] / rows[0][2]
-    table = markdown_table(("steps", "checkpoints", "peak memory (MB)", "compile + run (s)"), rows)
+    table = markdown_table(("steps", "checkpoints", "peak memory (MB)", "run (s)"), rows)
     return (
         f"\n## Backpropagation memory, {bodies} bodies, RK4, fixed checkpoints\n\n{table}\n"
         f"Memory ratio {steps[-1]} / {steps[0]} steps: {ratio:.2f} (XLA compiled "

@@ -5,7 +5,6 @@ import tracemalloc
 from collections.abc import Callable
 from typing import Any, NamedTuple
 
-import equinox as eqx
 import jax
 
 
@@ -39,7 +38,7 @@ def xla_bytes(fn: Callable, *args) -> int | None:
     """Peak device memory of ``jax.jit(fn)(*args)`` from XLA's buffer assignment
     (``compiled.memory_analysis()``: arguments + outputs + temporaries − aliased)."""
     try:
-        stats = eqx.filter_jit(fn).lower(*args).compile().memory_analysis()
+        stats = jax.jit(fn).lower(*args).compile().memory_analysis()
     except Exception:  # some backends give no analysis
         return None
     if stats is None:

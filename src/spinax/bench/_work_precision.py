@@ -78,20 +78,25 @@ def chart(name: str, rows: list[tuple], out: Path) -> Path | None:
     plt = pyplot()
     if plt is None:
         return None
-    fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharey="row")
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7.5), sharey="row")
     methods = list(dict.fromkeys(r[0] for r in rows))
-    for method in methods:
+    colors = plt.get_cmap("tab20")(range(len(methods)))
+    markers = "os^vD<>ph*Xd"
+    for index, method in enumerate(methods):
         mine = [r for r in rows if r[0] == method and math.isfinite(r[3]) and r[3] > 0]
-        mine.sort(key=lambda r: r[5])
-        style = "--" if mine and mine[0][7] == "adaptive" else "-"
+        mine.sort(key=lambda r: r[2])  # in order of work (steps), not of the noisy timings
+        style = dict(
+            ls="--" if mine and mine[0][7] == "adaptive" else "-",
+            color=colors[index],
+            marker=markers[index % len(markers)],
+            ms=3,
+        )
         for i, error in enumerate((3, 4)):
             for j, cost in enumerate((5, 6)):
                 # an error of exactly 0 (e.g. ω of a free sphere) is drawn at 1e-17
                 xs = [r[cost] for r in mine if math.isfinite(r[error])]
                 ys = [max(r[error], 1e-17) for r in mine if math.isfinite(r[error])]
-                axes[i, j].loglog(
-                    xs, ys, style, marker="o", ms=3, label=method if i == j == 0 else None
-                )
+                axes[i, j].loglog(xs, ys, **style, label=method if i == j == 0 else None)
     for i, label in enumerate(("q: geodesic angle (rad)", "ω: relative error")):
         axes[i, 0].set_ylabel(label)
     for j, label in enumerate(("wall time per body-step (µs)", "torque evaluations per body")):
@@ -101,7 +106,8 @@ def chart(name: str, rows: list[tuple], out: Path) -> Path | None:
         ax.xaxis.set_minor_formatter(plt.NullFormatter())
         ax.yaxis.set_minor_formatter(plt.NullFormatter())
     fig.suptitle(f"work-precision: {name}")
-    fig.legend(loc="lower center", ncol=3, fontsize=8, bbox_to_anchor=(0.5, -0.08))
+    fig.tight_layout(rect=(0, 0.12, 1, 0.97))
+    fig.legend(loc="lower center", ncol=4, fontsize=8, frameon=False)
     return save_figure(fig, out, f"wp_{name}.png")
 
 

@@ -7,6 +7,7 @@ Both follow their general-path counterparts operation for operation:
 from typing import Any
 
 import jax.numpy as jnp
+from jax import lax
 
 from ._soa import (
     EulerCoefficients,
@@ -101,7 +102,9 @@ def no_squish_step(
         delta = h * fraction
         dot = p[0] * p_q[0] + p[1] * p_q[1] + p[2] * p_q[2] + p[3] * p_q[3]
         zeta = delta * dot / (4 * moments[k])
-        sin, cos = sincos(zeta)
+        # Materialise (sin ζ, cos ζ): XLA would otherwise recompute them (and every earlier
+        # sub-step) inside each of the eight fused outputs.
+        sin, cos = lax.optimization_barrier(sincos(zeta))
         q = tuple(cos * a + sin * b for a, b in zip(q, p_q, strict=True))
         p = tuple(cos * a + sin * b for a, b in zip(p, p_p, strict=True))
     omega = tuple(x / (2 * m) for x, m in zip(multiply(conjugate(q), p)[1:], moments, strict=True))
