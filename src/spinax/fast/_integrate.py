@@ -81,8 +81,9 @@ def integrate_fixed(
     first, every = _save_grid(ts, t0_, dt_, n_steps)
     dynamic, static = eqx.partition((body, args), eqx.is_array)
     q, omega = split_state(state0)
+    inertia = moments(body, state0.batch_shape, state0.omega.dtype)
     times = jnp.asarray([t0_, t1_, _clip_floor(t1_, dt_), dt_], dtype=float)
-    inputs = (dynamic, q, omega, times)
+    inputs = (dynamic, inertia, q, omega, times)
     config = dict(
         static=static, method=method, batch_shape=state0.batch_shape,
         first=first, every=every, count=len(ts),
@@ -161,11 +162,11 @@ def _compiled(platform: str, method: str):
     )
 
 
-def _run(dynamic, q, omega, times, *, static, method, batch_shape, first, every, count):
+def _run(dynamic, inertia, q, omega, times, *, static, method, batch_shape, first, every, count):
     body, args = eqx.combine(dynamic, static)
     dtype = omega[0].dtype
     t0, t1, t1_floor, dt = times[0], times[1], times[2], times[3]
-    inertia = moments(body, batch_shape, dtype)
+    inertia = tuple(inertia[:, i] for i in range(3))
     torque = soa_torque(body, inertia, batch_shape, dtype, args)
 
     def next_time(t):
