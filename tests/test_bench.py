@@ -10,7 +10,7 @@ import jax.numpy as jnp
 import pytest
 
 import spinax
-from spinax.bench import _stability, _throughput, _work_precision, main
+from spinax.bench import _exact_path, _stability, _throughput, _work_precision, main
 
 
 def _table(text: str, title: str) -> list[list[str]]:
@@ -93,6 +93,18 @@ def test_stability_tiny(tmp_path, one_solver, monkeypatch):
     gimbal = {r[0]: float(r[1]) for r in _table(text, "## Gimbal lock")[1:]}
     assert gimbal["quaternion, RK4 dt 0.01"] < 1e-8
     assert gimbal["Euler XYZ, RK4 dt 0.01"] > 1e3 * gimbal["quaternion, RK4 dt 0.01"]
+
+
+def test_exact_path_tiny(tmp_path):
+    (path,) = _exact_path.run(tmp_path, quick=True)
+    text = path.read_text()
+    (header, row) = _table(text, "# Exact path")
+    assert header[-1] == "max angle gap (rad)" and row[0] == "100"
+    # The closed form and Tsit5 at rtol 1e-10 describe the same motion.
+    assert float(row[-1]) < 1e-8
+    (_, fixed, adaptive) = _table(text, "Renormalise(Tsit5)")
+    for r in (fixed, adaptive):
+        assert all(math.isfinite(float(x)) and float(x) > 0 for x in r[2:])
 
 
 def test_main_rejects_unknown_benchmark(capsys):

@@ -1,10 +1,10 @@
-"""``python -m spinax.bench {work-precision,stability,throughput} --out DIR [--quick]``."""
+"""``python -m spinax.bench BENCHMARK --out DIR [--quick]``: one of ``BENCHMARKS``."""
 
 import argparse
 import time
 from pathlib import Path
 
-BENCHMARKS = ("work-precision", "stability", "throughput")
+BENCHMARKS = ("work-precision", "stability", "throughput", "exact-path")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -28,6 +28,8 @@ def main(argv: list[str] | None = None) -> int:
         from ._throughput import run
     elif options.benchmark == "work-precision":
         from ._work_precision import run
+    elif options.benchmark == "exact-path":
+        from ._exact_path import run
     else:
         from ._stability import run
     start = time.perf_counter()
