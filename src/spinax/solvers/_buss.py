@@ -4,8 +4,9 @@ import diffrax as dfx
 
 from .. import quaternion
 from .._math import cross
-from ..models import State, euler_equations
-from ._base import AbstractRotationSolver, BodyAccess, step_size
+from ..models import State
+from ._base import AbstractRotationSolver
+from ._dem_common import explicit_start
 
 
 class Buss(AbstractRotationSolver):
@@ -35,11 +36,7 @@ class Buss(AbstractRotationSolver):
         return 1
 
     def step(self, terms, t0, t1, y0: State, args, solver_state, made_jump):
-        access = BodyAccess(terms)
-        inertia = access.body.inertia
-        h = step_size(terms, t0, t1, y0.omega)
-        torque = access.torque(t0, y0.q, y0.omega, args)
-        omega_dot = euler_equations(inertia, y0.omega, torque)
+        inertia, h, torque, omega_dot = explicit_start(terms, t0, t1, y0, args)
         omega_bar = y0.omega + (h / 2) * omega_dot + (h * h / 12) * cross(omega_dot, y0.omega)
         rotation = quaternion.from_rotvec(h * omega_bar)
         momentum = inertia.apply(y0.omega) + h * torque

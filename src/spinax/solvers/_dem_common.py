@@ -19,7 +19,23 @@ import jax
 from jaxtyping import Array, ArrayLike, Float
 
 from .. import quaternion
-from ..models import AbstractInertia, euler_equations
+from ..models import AbstractInertia, State, euler_equations
+from ._base import BodyAccess, step_size
+
+
+def explicit_start(terms, t0, t1, y0: State, args):
+    """What the one-torque DEM schemes evaluate at the start of a step, frozen through it.
+
+    Returns:
+        ``(inertia, h, T^B, ω̇^B)``: the body's inertia, the signed step ``h`` (from
+        ``terms.contr``), the body-frame torque at ``(t0, q0, ω0)`` and Euler's
+        ``ω̇ = I⁻¹(T − ω × Iω)`` there.
+    """
+    access = BodyAccess(terms)
+    inertia = access.body.inertia
+    torque = access.torque(t0, y0.q, y0.omega, args)
+    h = step_size(terms, t0, t1, y0.omega)
+    return inertia, h, torque, euler_equations(inertia, y0.omega, torque)
 
 
 def momentum_global(

@@ -2,9 +2,9 @@
 
 import diffrax as dfx
 
-from ..models import State, euler_equations
-from ._base import AbstractRotationSolver, BodyAccess, step_size
-from ._dem_common import euler_quaternion_step
+from ..models import State
+from ._base import AbstractRotationSolver
+from ._dem_common import euler_quaternion_step, explicit_start
 
 
 class DirectEuler(AbstractRotationSolver):
@@ -24,9 +24,7 @@ class DirectEuler(AbstractRotationSolver):
         return 1
 
     def step(self, terms, t0, t1, y0: State, args, solver_state, made_jump):
-        access = BodyAccess(terms)
-        h = step_size(terms, t0, t1, y0.omega)
-        torque = access.torque(t0, y0.q, y0.omega, args)
-        omega1 = y0.omega + h * euler_equations(access.body.inertia, y0.omega, torque)
+        _, h, _, omega_dot = explicit_start(terms, t0, t1, y0, args)
+        omega1 = y0.omega + h * omega_dot
         y1 = State(euler_quaternion_step(y0.q, omega1, h), omega1)
         return y1, None, dict(y0=y0, y1=y1), None, dfx.RESULTS.successful

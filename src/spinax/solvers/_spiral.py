@@ -3,9 +3,9 @@
 import diffrax as dfx
 import jax.numpy as jnp
 
-from ..models import State, euler_equations
+from ..models import State
 from ._base import AbstractRotationSolver, BodyAccess, step_size
-from ._dem_common import restart_if_jumped, ssprk3
+from ._dem_common import explicit_start, restart_if_jumped, ssprk3
 from ._lie import translate
 
 
@@ -28,11 +28,7 @@ class Spiral(AbstractRotationSolver):
         return 1
 
     def step(self, terms, t0, t1, y0: State, args, solver_state, made_jump):
-        access = BodyAccess(terms)
-        inertia = access.body.inertia
-        h = step_size(terms, t0, t1, y0.omega)
-        torque = access.torque(t0, y0.q, y0.omega, args)
-        omega_dot = euler_equations(inertia, y0.omega, torque)
+        inertia, h, torque, omega_dot = explicit_start(terms, t0, t1, y0, args)
         q1 = translate(translate(y0.q, h * y0.omega), (h * h / 2) * omega_dot)
         y1 = State(q1, ssprk3(inertia, y0.omega, torque, h))
         return y1, None, dict(y0=y0, y1=y1), None, dfx.RESULTS.successful
