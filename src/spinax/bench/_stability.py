@@ -183,13 +183,7 @@ def run(out: Path, quick: bool) -> list[Path]:
         ax.set_ylabel("largest stable step h (s)")
         ax.set_title(kind)
         ax.grid(True, alpha=0.3)
-    fig.legend(
-        *axes[0].get_legend_handles_labels(),
-        loc="lower center",
-        ncol=4,
-        fontsize=8,
-        bbox_to_anchor=(0.5, -0.15),
-    )
+    _legend_below(fig, axes[0])
     paths.append(save_figure(fig, out, "stability_steps.png"))
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
     for label, (energy, norm) in curves.items():
@@ -200,13 +194,7 @@ def run(out: Path, quick: bool) -> list[Path]:
     for ax in axes:
         ax.set_xlabel("t (s)")
         ax.grid(True, alpha=0.3)
-    fig.legend(
-        *axes[0].get_legend_handles_labels(),
-        loc="lower center",
-        ncol=4,
-        fontsize=8,
-        bbox_to_anchor=(0.5, -0.15),
-    )
+    _legend_below(fig, axes[0])
     paths.append(save_figure(fig, out, "stability_long_run.png"))
     fig, ax = plt.subplots(figsize=(6, 4))
     for label, (error, _, _) in gimbal_runs.items():
@@ -219,3 +207,9 @@ def run(out: Path, quick: bool) -> list[Path]:
     ax.grid(True, alpha=0.3)
     paths.append(save_figure(fig, out, "stability_gimbal_lock.png"))
     return paths
+
+
+def _legend_below(fig, ax) -> None:
+    """One legend for the whole figure, from ``ax``'s lines, under the panels."""
+    handles, labels = ax.get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=4, fontsize=8, bbox_to_anchor=(0.5, -0.15))
