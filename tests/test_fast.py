@@ -60,6 +60,23 @@ def test_same_numbers_as_general_path(method, torque):
     assert float(jnp.min(jnp.abs(fast.q[-1] - state.q))) > 1e-3 or torque == "free"
 
 
+@pytest.mark.parametrize("method", ["rk4", "no_squish"])
+def test_save_at_t0_is_the_initial_state_and_later_saves_match(method):
+    """A save at t0 returns the state as given (RK4 does not project y0; NO_SQUISH's ``L = I ω``
+    is not rounded back), and the steps after it are the general path's."""
+    body, state = _bodies()["torques"], _state()
+    # off the unit sphere by a few ulps, as user input is: the projection must not touch it
+    state = spinax.State(state.q * (1 + 4e-16), state.omega)
+    ts = (0.0, 0.05, 0.1)
+    _, fast = integrate_fixed(body, state, 0.0, 0.1, DT, method=method, saveat_ts=ts)
+    assert bool(jnp.all(fast.q[0] == state.q)) and bool(jnp.all(fast.omega[0] == state.omega))
+    general = _general(body, state, method, ts)
+    np.testing.assert_allclose(fast.q, general.q, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(fast.omega, general.omega, rtol=0, atol=1e-13)
+    _, still = integrate_fixed(body, state, 0.0, 0.0, DT, method=method)
+    assert bool(jnp.all(still.q[0] == state.q)) and bool(jnp.all(still.omega[0] == state.omega))
+
+
 @pytest.mark.parametrize("method", ["rk4", pytest.param("no_squish", marks=pytest.mark.slow)])
 def test_gradient_matches_general_path(method):
     body, state = _bodies()["torques"], _state()

@@ -2,7 +2,8 @@
 
 import functools
 import math
-from typing import Any
+from collections.abc import Callable
+from typing import Any, NamedTuple
 
 import equinox as eqx
 import jax
@@ -13,19 +14,18 @@ from jaxtyping import Array, ArrayLike, Float, Real
 
 from ..models import RigidBody, State
 from ._schemes import no_squish_step, rk4_step
-from ._soa import euler_coefficients, join_state, moments, split_state
+from ._soa import Vec, euler_coefficients, join_state, moments, normalise, split_state
 from ._torque import soa_torque
 
 METHODS = ("rk4", "no_squish")
 
 # XLA:CPU's classic loop emitter vectorises RK4's long elementwise fusions better than the
-# newer fusion emitters, and AVX-512 machines gain from 512-bit vectors: together about 2× on
-# the throughput scene (docs/benchmarks.md). NO_SQUISH's selects (in ``sincos``) vectorise only
-# with the new emitters, so it keeps the defaults. Options apply only when this jit is the
-# outermost one (inside a caller's jit the caller's options rule).
+# newer fusion emitters; NO_SQUISH's selects (in ``sincos``) vectorise only with the new ones.
+# Both gain from 512-bit vectors on AVX-512 machines (docs/benchmarks.md). Options apply only
+# when this jit is the outermost one (inside a caller's jit the caller's options rule).
 _CPU_OPTIONS = {
     "rk4": {"xla_cpu_use_fusion_emitters": False, "xla_cpu_prefer_vector_width": 512},
-    "no_squish": None,
+    "no_squish": {"xla_cpu_prefer_vector_width": 512},
 }
 
 
@@ -162,50 +162,76 @@ def _compiled(platform: str, method: str):
     )
 
 
+class _Scheme(NamedTuple):
+    """A fast-path method as its loop sees it: ``carry = start(t0, q, ω)``, then
+    ``carry = first_step(t, t_next, carry)`` once and ``step`` after; ``(q, ω) = observe(carry)``.
+    """
+
+    start: Callable
+    first_step: Callable
+    step: Callable
+    observe: Callable
+
+
+def _scheme(method: str, torque, inertia: Vec) -> _Scheme:
+    if method == "rk4":
+        euler = euler_coefficients(inertia)
+        observe = lambda carry: (normalise(carry[0]), carry[1])
+        # Renormalise(RK4()) projects after each step, not y0: the first step takes q0 as
+        # given, each later one the projection of the previous step's q.
+        return _Scheme(
+            start=lambda t0, q, omega: (q, omega),
+            first_step=lambda t, t_next, carry: rk4_step(torque, euler, t, t_next, *carry),
+            step=lambda t, t_next, carry: rk4_step(torque, euler, t, t_next, *observe(carry)),
+            observe=observe,
+        )
+    inverse = tuple(1 / m for m in inertia)
+    step = lambda t, t_next, carry: no_squish_step(torque, inverse, t, t_next, *carry)
+    return _Scheme(
+        start=lambda t0, q, omega: (q, _times(inertia, omega), torque(t0, q, omega)),
+        first_step=step,
+        step=step,
+        observe=lambda carry: (carry[0], _times(inverse, carry[1])),
+    )
+
+
+def _times(a: Vec, b: Vec) -> Vec:
+    return tuple(x * y for x, y in zip(a, b, strict=True))
+
+
 def _run(dynamic, inertia, q, omega, times, *, static, method, batch_shape, first, every, count):
     body, args = eqx.combine(dynamic, static)
     dtype = omega[0].dtype
     t0, t1, t1_floor, dt = times[0], times[1], times[2], times[3]
     inertia = tuple(inertia[:, i] for i in range(3))
-    torque = soa_torque(body, inertia, batch_shape, dtype, args)
+    scheme = _scheme(method, soa_torque(body, inertia, batch_shape, dtype, args), inertia)
 
-    def next_time(t):
-        # diffrax's ConstantStepSize and clipping to t1: the step is t_next − t, not dt, so
-        # that both paths take bit-identical steps.
-        t_next = t + dt
-        t_next = jnp.where(t_next * jnp.sign(dt) > t1_floor * jnp.sign(dt), t1, t_next)
-        return t_next
+    def timed(step):
+        def advance(t_carry):
+            # diffrax's ConstantStepSize and clipping to t1: the step is t_next − t, not dt,
+            # so that both paths take bit-identical steps.
+            t, carry = t_carry
+            t_next = t + dt
+            t_next = jnp.where(t_next * jnp.sign(dt) > t1_floor * jnp.sign(dt), t1, t_next)
+            return t_next, step(t, t_next, carry)
 
-    if method == "rk4":
-        euler = euler_coefficients(inertia)
+        return advance
 
-        def step(_, carry):
-            t, q, omega = carry
-            t_next = next_time(t)
-            q, omega = rk4_step(torque, euler, t, t_next, q, omega)
-            return t_next, q, omega
+    loop = lambda t_carry, n: lax.fori_loop(0, n, lambda _, c: timed(scheme.step)(c), t_carry)
+    lead = lambda state: jax.tree.map(lambda a: a[None], state)
+    # Saves at steps first, first + every, ...; one at step 0 is the initial state as given.
+    saves = [first + j * every for j in range(count)]
+    pieces = [lead((q, omega))] if saves[0] == 0 else []
+    saves = [k for k in saves if k > 0]
+    if saves:
+        t_carry = timed(scheme.first_step)((t0, scheme.start(t0, q, omega)))
+        t_carry = loop(t_carry, saves[0] - 1)
+        pieces.append(lead(scheme.observe(t_carry[1])))
 
-        carry = (t0, q, omega)
-    else:
+        def segment(t_carry, _):
+            t_carry = loop(t_carry, every)
+            return t_carry, scheme.observe(t_carry[1])
 
-        def step(_, carry):
-            t, q, omega, tau = carry
-            t_next = next_time(t)
-            q, omega, tau = no_squish_step(torque, inertia, t, t_next, q, omega, tau)
-            return t_next, q, omega, tau
-
-        carry = (t0, q, omega, torque(t0, q, omega))
-
-    advance = lambda carry, steps: lax.fori_loop(0, steps, step, carry)
-    carry = advance(carry, first)
-    saved = [(carry[1], carry[2])]
-    if count > 1:
-
-        def segment(carry, _):
-            carry = advance(carry, every)
-            return carry, (carry[1], carry[2])
-
-        _, rest = lax.scan(segment, carry, length=count - 1)
-        saved = jax.tree.map(lambda a, b: jnp.concatenate([a[None], b]), saved[0], rest)
-        return saved
-    return jax.tree.map(lambda a: a[None], saved[0])
+        if len(saves) > 1:
+            pieces.append(lax.scan(segment, t_carry, length=len(saves) - 1)[1])
+    return jax.tree.map(lambda *a: jnp.concatenate(a), *pieces)

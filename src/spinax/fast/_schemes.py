@@ -6,18 +6,12 @@ Both follow their general-path counterparts operation for operation:
 
 from typing import Any
 
-import jax.numpy as jnp
-from jax import lax
-
 from ._soa import (
     EulerCoefficients,
     Quat,
     Vec,
-    conjugate,
     euler_equations,
     kinematics,
-    multiply,
-    normalise,
     sincos,
 )
 from ._torque import SoaTorque
@@ -29,7 +23,7 @@ _ROTOR = ((2, 0.5), (1, 0.5), (0, 1.0), (1, 0.5), (2, 0.5))
 def rk4_step(
     torque: SoaTorque, euler: EulerCoefficients, t: Any, t_next: Any, q: Quat, omega: Vec
 ) -> tuple[Quat, Vec]:
-    """Classical RK4 on ``y = (q, ω) ∈ R⁷``, then ``q ← q / |q|``.
+    """Classical RK4 on ``y = (q, ω) ∈ R⁷``; the caller projects ``q ← q / |q|`` afterwards.
 
     With ``h = t_next − t``: ``fᵢ = f(t + cᵢ h, y + h Σⱼ aᵢⱼ fⱼ)``,
     ``y₁ = y + (h/6)(f₁ + 2f₂ + 2f₃ + f₄)``, ``f = (½ q ⊗ [0, ω], I⁻¹(T − ω × I ω))``
@@ -37,6 +31,11 @@ def rk4_step(
     Hairer, Lubich & Wanner, *Geometric Numerical Integration* (2006), §IV.4. Written out
     rather than through a tableau so that XLA sees the sparse coefficients (diffrax's generic
     stage sums are what performance.md found slow).
+
+    Returns the step's ``(q₁, ω₁)`` before the projection. The fast path projects at the start
+    of the next step (or when it saves), the same operations in the same order as projecting
+    at the end: XLA:CPU has no multi-output loop fusion, so a projection at the end would be
+    one more fused loop recomputing the whole step (the norm needs all four components).
     """
     span = t_next - t
     h = span.astype(omega[0].dtype)
@@ -57,7 +56,7 @@ def rk4_step(
         y + (h / 6) * (a + 2 * b + 2 * c + d)
         for y, a, b, c, d in zip(y0, f1, f2, f3, f4, strict=True)
     )
-    return normalise(y1[:4]), y1[4:]
+    return y1[:4], y1[4:]
 
 
 def _times_axis(x: Quat, k: int) -> Quat:
@@ -66,48 +65,46 @@ def _times_axis(x: Quat, k: int) -> Quat:
     return ((-x1, x0, x3, -x2), (-x2, -x3, x0, x1), (-x3, x2, -x1, x0))[k]
 
 
-def _kick(moments: Vec, omega: Vec, impulse: Vec | None) -> Vec:
-    """``ω ← I⁻¹ (I ω + impulse)`` with q fixed.
-
-    A torque-free kick still rounds through ``I ω`` and back, as the general path does: that
-    rounding walks ``|L|``, and skipping it would part the two paths by ~1e-13 in 100 steps.
-    """
-    if impulse is None:
-        return tuple(m * w / m for m, w in zip(moments, omega, strict=True))
-    return tuple((m * w + j) / m for m, w, j in zip(moments, omega, impulse, strict=True))
-
-
 def no_squish_step(
-    torque: SoaTorque, moments: Vec, t: Any, t_next: Any, q: Quat, omega: Vec, tau: Vec | None
+    torque: SoaTorque,
+    inverse: Vec,
+    t: Any,
+    t_next: Any,
+    q: Quat,
+    momentum: Vec,
+    tau: Vec | None,
 ) -> tuple[Quat, Vec, Vec | None]:
     """NO_SQUISH (Miller, Eleftheriou, Pattnaik, Ndirango, Newns & Martyna, J. Chem. Phys. 116,
     8649 (2002)): half kick, free rotor about axes 3, 2, 1, 2, 3, half kick.
 
-    ``tau`` is the torque at the step's start (the previous step's closing torque, first same
-    as last); the returned torque, at ``(t_next, q₁, ω after the rotor)``, serves the next step.
-    The rotor acts on ``(q, p)``, ``p = 2 q ⊗ [0, I ω]``: sub-step k over ``δ`` is
-    ``ζ = δ pᵀ P_k q / (4 I_k)``, ``(q, p) ← cos ζ (q, p) + sin ζ (P_k q, P_k p)``.
+    On ``(q, L)``, ``L = I ω`` the body angular momentum, with ``inverse = 1/I``. ``tau`` is
+    the torque at the step's start (the previous step's closing torque, first same as last);
+    the returned torque, at ``(t_next, q₁, ω after the rotor)``, serves the next step.
+
+    The general path (``spinax.solvers.NoSquish``) runs the rotor on Miller's ``(q, p)``,
+    ``p = 2 q ⊗ [0, L]``: sub-step k over ``δ`` turns both by ``ζ = δ pᵀ P_k q / (4 I_k)``.
+    On ``(q, L)`` the same map takes fewer numbers: ``pᵀ P_k q = 2 L_k``, so
+    ``ζ = δ L_k / (2 I_k)``, ``q ← cos ζ q + sin ζ P_k q``, and ``L`` turns about ``e_k`` by
+    ``−2ζ``: ``(L_i, L_j) ← (c L_i + s L_j, c L_j − s L_i)``, ``c = cos 2ζ``, ``s = sin 2ζ``,
+    ``(k, i, j)`` cyclic. Six components move per sub-step instead of eight, and carrying
+    ``L`` rather than ω lets XLA keep the rotor's momenta between its fused loops instead of
+    recomputing every sub-step in each output (2× on XLA:CPU, docs/benchmarks.md). Equal to
+    the general path to round-off (tests/test_fast.py).
     """
-    h = (t_next - t).astype(omega[0].dtype)
-    half = None if tau is None else tuple((h / 2) * x for x in tau)
-    omega = _kick(moments, omega, half)
-    p = tuple(
-        2 * x
-        for x in multiply(
-            q, (jnp.zeros_like(omega[0]), *(m * w for m, w in zip(moments, omega, strict=True)))
-        )
-    )
+    h = (t_next - t).astype(momentum[0].dtype)
+    if tau is not None:
+        momentum = tuple(x + (h / 2) * j for x, j in zip(momentum, tau, strict=True))
     for k, fraction in _ROTOR:
-        p_q, p_p = _times_axis(q, k), _times_axis(p, k)
-        delta = h * fraction
-        dot = p[0] * p_q[0] + p[1] * p_q[1] + p[2] * p_q[2] + p[3] * p_q[3]
-        zeta = delta * dot / (4 * moments[k])
-        # Materialise (sin ζ, cos ζ): XLA would otherwise recompute them (and every earlier
-        # sub-step) inside each of the eight fused outputs.
-        sin, cos = lax.optimization_barrier(sincos(zeta))
-        q = tuple(cos * a + sin * b for a, b in zip(q, p_q, strict=True))
-        p = tuple(cos * a + sin * b for a, b in zip(p, p_p, strict=True))
-    omega = tuple(x / (2 * m) for x, m in zip(multiply(conjugate(q), p)[1:], moments, strict=True))
-    tau = torque(t_next, q, omega)
-    half = None if tau is None else tuple((h / 2) * x for x in tau)
-    return q, _kick(moments, omega, half), tau
+        zeta = (h * (fraction / 2)) * momentum[k] * inverse[k]
+        sin, cos = sincos(zeta)
+        q = tuple(cos * a + sin * b for a, b in zip(q, _times_axis(q, k), strict=True))
+        sin_2, cos_2 = 2 * sin * cos, cos * cos - sin * sin
+        i, j = (k + 1) % 3, (k + 2) % 3
+        turned = list(momentum)
+        turned[i] = cos_2 * momentum[i] + sin_2 * momentum[j]
+        turned[j] = cos_2 * momentum[j] - sin_2 * momentum[i]
+        momentum = tuple(turned)
+    tau = torque(t_next, q, tuple(x * r for x, r in zip(momentum, inverse, strict=True)))
+    if tau is not None:
+        momentum = tuple(x + (h / 2) * j for x, j in zip(momentum, tau, strict=True))
+    return q, momentum, tau
