@@ -14,6 +14,7 @@ from .._renormalise import Renormalise
 from ..dynamics import imex_terms
 from ..models import RigidBody, State
 from ._exact_path import exact_method, exact_solution
+from ._fast_path import fast_method, fast_solution
 from ._norms import PerBodyRMSNorm
 from ._representations import (
     AbstractRepresentation,
@@ -42,6 +43,7 @@ def integrate(
     representation: str = "quaternion",
     args: Any = None,
     throw: bool = True,
+    fast: bool = True,
 ) -> dfx.Solution:
     """Integrate the rotation of a rigid body, or of a batch of N bodies, from ``t0`` to ``t1``.
 
@@ -57,6 +59,15 @@ def integrate(
     ``sol.stats["method"]`` names it. With ``stepsize_controller=None``: a given ``dt0`` means
     fixed steps (``ConstantStepSize``), no ``dt0`` means ``PIDController(rtol=atol=1e-8)``
     (``1e-5`` in float32).
+
+    **Fast path.** A fixed-step run of ``Renormalise(spinax.solvers.RK4())`` or
+    ``spinax.solvers.NoSquish()`` on quaternions, with a principal-axes inertia, saving only at
+    ``t0``/``ts``/``t1`` on the step grid, with concrete ``t0``, ``t1``, ``dt0`` (a whole number
+    of steps) and the default adjoint, goes to ``spinax.fast.integrate_fixed``: the same steps
+    to round-off (1e-13), several times faster on batches, ``sol.stats["method"]`` =
+    ``"spinax.fast (rk4)"`` or ``"spinax.fast (no_squish)"``. Its step count is static, so new
+    times recompile; reverse-mode gradients are the general path's (same memory bound);
+    ``fast=False`` always steps through ``diffeqsolve``.
 
     **Batches.** A state with leading axes ``(N,)`` (any batch shape, shared by the body's
     parameters by broadcasting) is stepped as one batched state in one compiled call: fixed-step
@@ -82,6 +93,7 @@ def integrate(
             as in ``diffrax.diffeqsolve`` (``throw=False`` reports failures such as
             ``max_steps`` through ``sol.result``).
         representation: see above.
+        fast: allow the fast path (see above).
 
     Returns:
         A ``diffrax.Solution`` whose ``ys`` (by default only at ``t1``) are ``State``s with a
@@ -118,6 +130,18 @@ def integrate(
             stepsize_controller = dfx.PIDController(rtol=tol, atol=tol)
         else:
             stepsize_controller = dfx.ConstantStepSize()
+    if fast:
+        found = fast_method(
+            body, t0, t1, dt0, solver, saveat, stepsize_controller, adjoint, max_steps,
+            progress_meter, rep,
+        )  # fmt: skip
+        if found is not None:
+            general = lambda body, state0, args: integrate(
+                body, state0, t0, t1, dt0, solver=solver, saveat=saveat,
+                stepsize_controller=stepsize_controller, adjoint=adjoint, max_steps=max_steps,
+                representation=representation, args=args, throw=throw, fast=False,
+            ).ys  # fmt: skip
+            return fast_solution(body, state0, t0, t1, dt0, args, *found, general)
     batch_ndim = len(state0.batch_shape)
     if (
         batch_ndim

@@ -56,14 +56,17 @@ def _spinax_runs(method: str, n: int, dtype, steps: int):
         return integrate_fixed(body, state, 0.0, t1, DT, method=method)[1]
 
     def general():
-        return integrate(body, state, 0.0, t1, DT, solver=solver, max_steps=steps).ys
+        return integrate(body, state, 0.0, t1, DT, solver=solver, max_steps=steps, fast=False).ys
 
     memory = {
         FAST: lambda: xla_bytes(
             lambda s: integrate_fixed(body, s, 0.0, t1, DT, method=method)[1], state
         ),
         GENERAL: lambda: xla_bytes(
-            lambda s: integrate(body, s, 0.0, t1, DT, solver=solver, max_steps=steps).ys, state
+            lambda s: (
+                integrate(body, s, 0.0, t1, DT, solver=solver, max_steps=steps, fast=False).ys
+            ),
+            state,
         ),
     }
     return {FAST: fast, GENERAL: general}, memory

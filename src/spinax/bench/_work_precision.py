@@ -59,7 +59,7 @@ def scene_rows(name: str, quick: bool) -> list[tuple]:
         for steps in step_counts:
             dt = (t1 - t0) / steps
             solve = lambda solver=solver, dt=dt, steps=steps: integrate(
-                scene.body, scene.state0, t0, t1, dt, solver=solver, max_steps=steps + 1
+                scene.body, scene.state0, t0, t1, dt, solver=solver, max_steps=steps + 1, fast=False
             )
             record(label, "fixed", dt, solve, torques_per_step(solver))
     for label, solver in adaptive(quick).items():

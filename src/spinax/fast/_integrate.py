@@ -76,9 +76,9 @@ def integrate_fixed(
     if not isinstance(state0, State):
         raise ValueError(f"state0 must be a spinax.State; got {type(state0).__name__}")
     t0_, t1_, dt_ = (_concrete(x, name) for x, name in ((t0, "t0"), (t1, "t1"), (dt, "dt")))
-    n_steps = _steps(t1_ - t0_, dt_, "t1 − t0")
+    n_steps = whole_steps(t1_ - t0_, dt_, "t1 − t0")
     ts = np.asarray([t1_] if saveat_ts is None else _concrete_array(saveat_ts), dtype=float)
-    first, every = _save_grid(ts, t0_, dt_, n_steps)
+    first, every = save_grid(ts, t0_, dt_, n_steps)
     dynamic, static = eqx.partition((body, args), eqx.is_array)
     q, omega = split_state(state0)
     inertia = moments(body, state0.batch_shape, state0.omega.dtype)
@@ -124,7 +124,7 @@ def _concrete_array(x) -> np.ndarray:
         raise ValueError("integrate_fixed: saveat_ts must be concrete") from error
 
 
-def _steps(span: float, dt: float, what: str) -> int:
+def whole_steps(span: float, dt: float, what: str) -> int:
     """The whole number of steps ``span / dt`` (to 1e-9 relative), or ValueError."""
     if not (math.isfinite(dt) and dt != 0):
         raise ValueError(f"integrate_fixed: dt must be finite and non-zero; got {dt}")
@@ -138,9 +138,9 @@ def _steps(span: float, dt: float, what: str) -> int:
     return steps
 
 
-def _save_grid(ts: np.ndarray, t0: float, dt: float, n_steps: int) -> tuple[int, int]:
+def save_grid(ts: np.ndarray, t0: float, dt: float, n_steps: int) -> tuple[int, int]:
     """Steps before the first save and between saves (save times equally spaced on the grid)."""
-    ks = [_steps(t - t0, dt, "a save time − t0") for t in ts]
+    ks = [whole_steps(t - t0, dt, "a save time − t0") for t in ts]
     if ks[-1] > n_steps:
         raise ValueError(f"integrate_fixed: save times must lie in [t0, t1]; got {ts}")
     gaps = set(np.diff(ks).tolist())

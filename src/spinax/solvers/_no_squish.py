@@ -70,6 +70,8 @@ def no_squish_flow(
         moments, q_bp = inertia.principal()
         q = quaternion.multiply(q, q_bp)
         omega = quaternion.rotate(quaternion.conjugate(q_bp), omega)
+    # moments shared by a batch, (3,), meet ω (*batch, 3) without rank promotion
+    moments = jnp.broadcast_to(moments, jnp.broadcast_shapes(moments.shape, omega.shape))
     p = 2 * quaternion.multiply(q, _pure(moments * omega))
     q, p = free_rotor(moments, h, q, p, substeps)
     # I ω = ½ vec(q⁻¹ ⊗ p): with q⁻¹ = q*/|q|² rather than q* the round-off in |q| is not
