@@ -11,8 +11,8 @@ from ._soa import (
     Quat,
     Vec,
     euler_equations,
-    kinematics,
     sincos,
+    times_pure,
 )
 from ._torque import SoaTorque
 
@@ -41,20 +41,25 @@ def rk4_step(
     h = span.astype(omega[0].dtype)
     y0 = (*q, *omega)
 
+    # f = (½ g, ω̇) with g = q ⊗ [0, ω]: the ½ goes into q's stage weights, which is exact (a
+    # power of two), so the numbers are the general path's while each stage saves 4 products.
     def f(t_stage, y):
         qs, ws = y[:4], y[4:]
-        return (*kinematics(qs, ws), *euler_equations(euler, ws, torque(t_stage, qs, ws)))
+        return (*times_pure(qs, ws), *euler_equations(euler, ws, torque(t_stage, qs, ws)))
 
-    def shifted(scale, k):
-        return tuple(a + scale * b for a, b in zip(y0, k, strict=True))
+    def weights(a):
+        return (a / 2,) * 4 + (a,) * 3
+
+    def shifted(a, k):
+        return tuple(y + w * b for y, w, b in zip(y0, weights(a), k, strict=True))
 
     f1 = f(t, y0)
     f2 = f(t + 0.5 * span, shifted(0.5 * h, f1))
     f3 = f(t + 0.5 * span, shifted(0.5 * h, f2))
     f4 = f(t_next, shifted(h, f3))
     y1 = tuple(
-        y + (h / 6) * (a + 2 * b + 2 * c + d)
-        for y, a, b, c, d in zip(y0, f1, f2, f3, f4, strict=True)
+        y + w * (a + 2 * b + 2 * c + d)
+        for y, w, a, b, c, d in zip(y0, weights(h / 6), f1, f2, f3, f4, strict=True)
     )
     return y1[:4], y1[4:]
 

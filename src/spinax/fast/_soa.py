@@ -90,12 +90,12 @@ def conjugate(q: Quat) -> Quat:
     return (q[0], -q[1], -q[2], -q[3])
 
 
-def kinematics(q: Quat, omega: Vec) -> Quat:
-    """``q̇ = ½ q ⊗ [0, ω^B]`` (as ``spinax.quaternion.kinematics``)."""
+def times_pure(q: Quat, omega: Vec) -> Quat:
+    """``q ⊗ [0, ω^B] = 2 q̇`` (``spinax.quaternion.kinematics`` before its ``½``)."""
     qv = q[1:]
     scalar = -(qv[0] * omega[0] + qv[1] * omega[1] + qv[2] * omega[2])
     c = cross(qv, omega)
-    return (0.5 * scalar, *(0.5 * (q[0] * omega[i] + c[i]) for i in range(3)))
+    return (scalar, *(q[0] * omega[i] + c[i] for i in range(3)))
 
 
 def rotate(q: Quat, v: Vec) -> Vec:
