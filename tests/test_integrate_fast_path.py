@@ -11,6 +11,7 @@ import pytest
 import spinax
 from spinax._integrate._fast_path import fast_method
 from spinax._integrate._representations import parse_representation
+from spinax.fast import integrate_fixed
 from spinax.solvers import RK4, NoSquish
 
 N = 4
@@ -133,8 +134,16 @@ def test_inside_jit_and_vmap():
     body, state = _body(), _state()
     solver = SOLVERS["rk4"]
     reference = spinax.integrate(body, state, 0.0, 0.2, DT, solver=solver, fast=False).ys
-    jitted = jax.jit(lambda s: spinax.integrate(body, s, 0.0, 0.2, DT, solver=solver).ys)(state)
-    np.testing.assert_allclose(jitted.q, reference.q, rtol=0, atol=1e-13)
+
+    @jax.jit
+    def both(s):
+        ys = spinax.integrate(body, s, 0.0, 0.2, DT, solver=solver).ys
+        return ys, integrate_fixed(body, s, 0.0, 0.2, DT, method="rk4")[1]
+
+    # Python-float times stay concrete under the caller's jit: the fast path runs there
+    ys, fast = both(state)
+    np.testing.assert_array_equal(ys.q, fast.q)
+    np.testing.assert_allclose(ys.q, reference.q, rtol=0, atol=1e-13)
     # vmap over the batch: each body alone, the same numbers
     single = lambda s: spinax.integrate(body, s, 0.0, 0.2, DT, solver=solver).ys
     mapped = jax.vmap(single)(spinax.State(state.q[:, None], state.omega[:, None]))

@@ -37,8 +37,8 @@ def fast_method(
     max_steps: int | None,
     progress_meter: dfx.AbstractProgressMeter,
     rep: AbstractRepresentation,
-) -> tuple[str, np.ndarray] | None:
-    """``(method, save times)`` when the run can take the fast path, else None.
+) -> tuple[str, tuple[float, float, float], np.ndarray] | None:
+    """``(method, (t0, t1, dt0), save times)`` when the run can take the fast path, else None.
 
     The run: ``Renormalise(spinax.solvers.RK4())`` or ``spinax.solvers.NoSquish()`` (one
     rotor sub-cycle); ``ConstantStepSize``; quaternions; an inertia with a principal body frame;
@@ -61,15 +61,14 @@ def fast_method(
         or type(adjoint) is not dfx.RecursiveCheckpointAdjoint
         or not isinstance(progress_meter, dfx.NoProgressMeter)
         or dt0 is None
-        or any(isinstance(x, jax.core.Tracer) for x in (t0, t1, dt0, subs.ts))
     ):
         return None
-    t0_, t1_, dt_ = float(t0), float(t1), float(dt0)
-    ts = [t0_] if subs.t0 else []
-    ts += [] if subs.ts is None else np.asarray(subs.ts, dtype=float).reshape(-1).tolist()
-    ts += [t1_] if subs.t1 else []
-    if not ts:
+    try:
+        t0_, t1_, dt_ = float(t0), float(t1), float(dt0)
+        ts = [] if subs.ts is None else np.asarray(subs.ts, dtype=float).reshape(-1).tolist()
+    except (TypeError, jax.errors.ConcretizationTypeError):  # traced
         return None
+    ts = [t0_] * subs.t0 + ts + [t1_] * subs.t1
     try:
         steps = whole_steps(t1_ - t0_, dt_, "t1 − t0")
         save_grid(np.asarray(ts), t0_, dt_, steps)
@@ -77,7 +76,7 @@ def fast_method(
         return None
     if max_steps is not None and steps > max_steps:
         return None
-    return method, np.asarray(ts)
+    return method, (t0_, t1_, dt_), np.asarray(ts)
 
 
 def _method(solver: dfx.AbstractSolver) -> str | None:
@@ -91,11 +90,9 @@ def _method(solver: dfx.AbstractSolver) -> str | None:
 def fast_solution(
     body: RigidBody,
     state0: State,
-    t0,
-    t1,
-    dt0,
     args,
     method: str,
+    times: tuple[float, float, float],
     ts: np.ndarray,
     general: Callable[[RigidBody, State, Any], State],
 ) -> dfx.Solution:
@@ -106,7 +103,6 @@ def fast_solution(
     ``RecursiveCheckpointAdjoint``, so memory stays bounded by the checkpoints rather than
     growing with the step count. Forward mode is unsupported, as for that adjoint.
     """
-    times = (float(t0), float(t1), float(dt0))
     ys = _solve((body, state0, args), times, method, tuple(ts.tolist()), general)
     n = jnp.asarray(whole_steps(times[1] - times[0], times[2], "t1 − t0"))
     stats = {
@@ -115,10 +111,11 @@ def fast_solution(
         "num_accepted_steps": n,
         "num_rejected_steps": jnp.asarray(0),
     }
+    dtype = state0.omega.dtype
     return dfx.Solution(
-        t0=t0,
-        t1=t1,
-        ts=jnp.asarray(ts, dtype=t0.dtype),
+        t0=jnp.asarray(times[0], dtype),
+        t1=jnp.asarray(times[1], dtype),
+        ts=jnp.asarray(ts, dtype),
         ys=ys,
         interpolation=None,
         stats=stats,

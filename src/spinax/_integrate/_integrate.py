@@ -107,6 +107,7 @@ def integrate(
         raise ValueError(f"state0 must be a spinax.State; got {type(state0)}")
     rep = parse_representation(representation)
     dtype = state0.omega.dtype
+    times = (t0, t1, dt0)  # as given: the fast path needs them concrete
     t0 = jnp.asarray(t0, dtype=dtype)
     t1 = jnp.asarray(t1, dtype=dtype)
     if t0.ndim or t1.ndim:
@@ -132,7 +133,7 @@ def integrate(
             stepsize_controller = dfx.ConstantStepSize()
     if fast:
         found = fast_method(
-            body, t0, t1, dt0, solver, saveat, stepsize_controller, adjoint, max_steps,
+            body, *times, solver, saveat, stepsize_controller, adjoint, max_steps,
             progress_meter, rep,
         )  # fmt: skip
         if found is not None:
@@ -141,7 +142,7 @@ def integrate(
                 stepsize_controller=stepsize_controller, adjoint=adjoint, max_steps=max_steps,
                 representation=representation, args=args, throw=throw, fast=False,
             ).ys  # fmt: skip
-            return fast_solution(body, state0, t0, t1, dt0, args, *found, general)
+            return fast_solution(body, state0, args, *found, general)
     batch_ndim = len(state0.batch_shape)
     if (
         batch_ndim

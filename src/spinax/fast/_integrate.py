@@ -23,7 +23,7 @@ METHODS = ("rk4", "no_squish")
 # newer fusion emitters; NO_SQUISH's selects (in ``sincos``) vectorise only with the new ones.
 # Both gain from 512-bit vectors on AVX-512 machines (docs/benchmarks.md). Options apply only
 # when this jit is the outermost one (inside a caller's jit the caller's options rule).
-_CPU_OPTIONS = {
+CPU_COMPILER_OPTIONS = {
     "rk4": {"xla_cpu_use_fusion_emitters": False, "xla_cpu_prefer_vector_width": 512},
     "no_squish": {"xla_cpu_prefer_vector_width": 512},
 }
@@ -154,7 +154,7 @@ def save_grid(ts: np.ndarray, t0: float, dt: float, n_steps: int) -> tuple[int, 
 
 @functools.cache
 def _compiled(platform: str, method: str):
-    options = _CPU_OPTIONS[method] if platform == "cpu" else None
+    options = CPU_COMPILER_OPTIONS[method] if platform == "cpu" else None
     return jax.jit(
         _run,
         static_argnames=("static", "method", "batch_shape", "first", "every", "count"),
