@@ -118,3 +118,33 @@ def test_errors_name_the_problem():
         integrate_fixed(tensor, state, 0.0, 0.1, DT)
     with pytest.raises(ValueError, match="concrete"):
         jax.jit(lambda t1: integrate_fixed(body, state, 0.0, t1, DT))(0.1)
+
+
+@pytest.mark.parametrize("method", ["rk4", "no_squish"])
+def test_one_bad_body_leaves_the_others_alone(method):
+    body, state = _bodies()["torques"], _state()
+    bad = spinax.State(state.q, state.omega.at[1, 0].set(jnp.nan))
+    _, good_run = integrate_fixed(body, state, 0.0, 0.1, DT, method=method)
+    _, bad_run = integrate_fixed(body, bad, 0.0, 0.1, DT, method=method)
+    assert bool(jnp.all(jnp.isnan(bad_run.omega[:, 1])))
+    for i in (0, 2):
+        np.testing.assert_array_equal(bad_run.q[:, i], good_run.q[:, i])
+        np.testing.assert_array_equal(bad_run.omega[:, i], good_run.omega[:, i])
+
+
+@pytest.mark.parametrize("method", ["rk4", "no_squish"])
+def test_gradients_finite_at_rest_with_equal_moments(method):
+    """ω = 0 and I1 = I2 = I3 (a sphere as PrincipalMoments), from the identity."""
+    state = spinax.State(jnp.asarray([[1.0, 0.0, 0.0, 0.0]]), jnp.zeros((1, 3)))
+
+    def loss(moments, omega):
+        body = spinax.RigidBody(
+            spinax.PrincipalMoments(moments), spinax.BodyTorque(jnp.asarray([0.0, 0.3, 0.0]))
+        )
+        start = spinax.State(state.q, omega)
+        ys = integrate_fixed(body, start, 0.0, 0.05, DT, method=method)[1]
+        return jnp.sum(ys.q[..., 2] ** 2) + jnp.sum(ys.omega**2)
+
+    grads = jax.grad(loss, argnums=(0, 1))(jnp.ones(3), state.omega)
+    assert all(bool(jnp.all(jnp.isfinite(g))) for g in grads)
+    assert float(jnp.max(jnp.abs(grads[1]))) > 1e-3
