@@ -3,7 +3,7 @@
 ``spinax.fast.integrate_fixed`` takes the general path's steps, operation for operation up to
 round-off (tests/test_fast.py, tests/test_integrate_fast_path.py), several times faster on
 batches (docs/benchmarks.md). ``integrate`` sends a run there only when nothing it asks for
-needs diffrax: the run below, and no transformation that needs concrete step counts.
+needs diffrax (``fast_method``) and its times are known before tracing.
 """
 
 from collections.abc import Callable
@@ -44,8 +44,9 @@ def fast_method(
     rotor sub-cycle); ``ConstantStepSize``; quaternions; an inertia with a principal body frame;
     ``SaveAt`` of ``t0``/``ts``/``t1`` only (no dense output, steps or ``fn``) whose times are
     equally spaced on the step grid ``t0 + k dt0``; concrete (untraced) ``t0``, ``t1``, ``dt0``
-    and ``ts`` with a whole number of steps, at most ``max_steps``; the default adjoint and no
-    progress meter.
+    and ``ts`` with a whole number of steps, at most ``max_steps``; a
+    ``RecursiveCheckpointAdjoint`` (the default; the backward pass runs it) and no progress
+    meter.
     """
     method = _method(solver)
     subs = saveat.subs

@@ -63,7 +63,8 @@ def integrate(
     **Fast path.** A fixed-step run of ``Renormalise(spinax.solvers.RK4())`` or
     ``spinax.solvers.NoSquish()`` on quaternions, with a principal-axes inertia, saving only at
     ``t0``/``ts``/``t1`` on the step grid, with concrete ``t0``, ``t1``, ``dt0`` (a whole number
-    of steps) and the default adjoint, goes to ``spinax.fast.integrate_fixed``: the same steps
+    of steps) and a ``RecursiveCheckpointAdjoint`` (the default), goes to
+    ``spinax.fast.integrate_fixed``: the same steps
     to round-off (1e-13), several times faster on batches, ``sol.stats["method"]`` =
     ``"spinax.fast (rk4)"`` or ``"spinax.fast (no_squish)"``. Its step count is static, so new
     times recompile; reverse-mode gradients are the general path's (same memory bound);

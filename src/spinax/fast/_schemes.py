@@ -1,7 +1,7 @@
 """One step of each fast-path scheme on structure-of-arrays components.
 
-Both follow their general-path counterparts operation for operation:
-``spinax.Renormalise(spinax.solvers.RK4())`` and ``spinax.solvers.NoSquish()``.
+RK4 follows ``spinax.Renormalise(spinax.solvers.RK4())`` operation for operation; NO_SQUISH is
+``spinax.solvers.NoSquish()``'s map in fewer variables (equal to round-off).
 """
 
 from typing import Any
