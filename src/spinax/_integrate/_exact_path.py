@@ -8,6 +8,7 @@ from jaxtyping import Array, Real
 
 from .. import exact
 from ..models import AbstractTorque, NoTorque, ProportionalDamping, RigidBody, State
+from ._solution import direct_solution
 
 
 def exact_method(body: RigidBody, saveat: dfx.SaveAt) -> str | None:
@@ -92,23 +93,4 @@ def exact_solution(
         ts = jnp.concatenate(pieces)
         states = path._at(ts)
         ys = jax.vmap(subs.fn, in_axes=(0, 0, None))(ts, states, args)
-    zero = jnp.array(0)
-    stats = {
-        "method": method,
-        "num_steps": zero,
-        "num_accepted_steps": zero,
-        "num_rejected_steps": zero,
-    }
-    return dfx.Solution(
-        t0=t0,
-        t1=t1,
-        ts=ts,
-        ys=ys,
-        interpolation=path if saveat.dense else None,
-        stats=stats,
-        result=dfx.RESULTS.successful,
-        solver_state=None,
-        controller_state=None,
-        made_jump=None,
-        event_mask=None,
-    )
+    return direct_solution(t0, t1, ts, ys, method, 0, path if saveat.dense else None)

@@ -21,6 +21,7 @@ from ..fast._integrate import save_grid, whole_steps
 from ..models import AbstractDiagonalInertia, RigidBody, State
 from ..solvers import RK4, NoSquish
 from ._representations import AbstractRepresentation, QuaternionRepresentation
+from ._solution import direct_solution
 
 _SAVE_Y = dfx.SubSaveAt(t1=True).fn  # SaveAt's default fn: save the state itself
 
@@ -105,27 +106,10 @@ def fast_solution(
     growing with the step count. Forward mode is unsupported, as for that adjoint.
     """
     ys = _solve((body, state0, args), times, method, tuple(ts.tolist()), general)
-    n = jnp.asarray(whole_steps(times[1] - times[0], times[2], "t1 − t0"))
-    stats = {
-        "method": f"spinax.fast ({method})",
-        "num_steps": n,
-        "num_accepted_steps": n,
-        "num_rejected_steps": jnp.asarray(0),
-    }
     dtype = state0.omega.dtype
-    return dfx.Solution(
-        t0=jnp.asarray(times[0], dtype),
-        t1=jnp.asarray(times[1], dtype),
-        ts=jnp.asarray(ts, dtype),
-        ys=ys,
-        interpolation=None,
-        stats=stats,
-        result=dfx.RESULTS.successful,
-        solver_state=None,
-        controller_state=None,
-        made_jump=None,
-        event_mask=None,
-    )
+    t0, t1 = (jnp.asarray(t, dtype) for t in times[:2])
+    steps = whole_steps(times[1] - times[0], times[2], "t1 − t0")
+    return direct_solution(t0, t1, jnp.asarray(ts, dtype), ys, f"spinax.fast ({method})", steps)
 
 
 @eqx.filter_custom_vjp
