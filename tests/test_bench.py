@@ -77,7 +77,6 @@ def test_largest_stable_step_of_rk4_under_damping():
     assert _stability._largest_stable(solver, body, state, products, 10.0, stable) == 2.7
 
 
-@pytest.mark.slow
 def test_stability_tiny(tmp_path, one_solver, monkeypatch):
     monkeypatch.setattr(_stability, "STEPS", 50)
     paths = _stability.run(tmp_path, quick=True)
@@ -117,3 +116,13 @@ def test_fast_path_default_dtype_is_kept():
     # the throughput scene's state goes through the fast path in the dtype asked for
     body, state = _throughput._state(2, jnp.float32)
     assert state.q.dtype == jnp.float32 and body.inertia.moments.dtype == jnp.float32
+
+
+def test_compile_and_backprop_memory_reports_tiny():
+    from spinax.bench._compile_memory import backprop_report, compile_report
+
+    (first, second) = _table(compile_report(bodies=8), "## Compile time")[1:]
+    assert int(first[2]) >= 1 and int(second[2]) == 0  # new values, no new compilation
+    rows = _table(backprop_report(steps=(100, 1000), checkpoints=10, bodies=2), "## Backprop")[1:]
+    (small, large) = (float(r[2]) for r in rows)
+    assert 0 < small and large <= 1.5 * small  # the bound: 10× the steps, ≤ 1.5× memory
