@@ -38,8 +38,8 @@ def fast_method(
     max_steps: int | None,
     progress_meter: dfx.AbstractProgressMeter,
     rep: AbstractRepresentation,
-) -> tuple[str, tuple[float, float, float], np.ndarray] | None:
-    """``(method, (t0, t1, dt0), save times)`` when the run can take the fast path, else None.
+) -> tuple[str, tuple[float, float, float], np.ndarray, int] | None:
+    """``(method, (t0, t1, dt0), save times, steps)`` if the fast path can take the run; or None.
 
     The run: ``Renormalise(spinax.solvers.RK4())`` or ``spinax.solvers.NoSquish()`` (one
     rotor sub-cycle); ``ConstantStepSize``; quaternions; an inertia with a principal body frame;
@@ -78,7 +78,7 @@ def fast_method(
         return None
     if max_steps is not None and steps > max_steps:
         return None
-    return method, (t0_, t1_, dt_), np.asarray(ts)
+    return method, (t0_, t1_, dt_), np.asarray(ts), steps
 
 
 def _method(solver: dfx.AbstractSolver) -> str | None:
@@ -96,6 +96,7 @@ def fast_solution(
     method: str,
     times: tuple[float, float, float],
     ts: np.ndarray,
+    steps: int,
     general: Callable[[RigidBody, State, Any], State],
 ) -> dfx.Solution:
     """The fast path's result as a ``diffrax.Solution`` (``ts``, ``ys``; no interpolation).
@@ -108,7 +109,6 @@ def fast_solution(
     ys = _solve((body, state0, args), times, method, tuple(ts.tolist()), general)
     dtype = state0.omega.dtype
     t0, t1 = (jnp.asarray(t, dtype) for t in times[:2])
-    steps = whole_steps(times[1] - times[0], times[2], "t1 − t0")
     return direct_solution(t0, t1, jnp.asarray(ts, dtype), ys, f"spinax.fast ({method})", steps)
 
 

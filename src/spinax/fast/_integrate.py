@@ -14,7 +14,7 @@ from jaxtyping import Array, ArrayLike, Float, Real
 
 from ..models import RigidBody, State
 from ._schemes import no_squish_step, rk4_step
-from ._soa import Vec, euler_coefficients, join_state, moments, normalise, split_state
+from ._soa import Vec, euler_coefficients, join_state, moments, normalise, product, split_state
 from ._torque import soa_torque
 
 METHODS = ("rk4", "no_squish")
@@ -188,15 +188,11 @@ def _scheme(method: str, torque, inertia: Vec) -> _Scheme:
     inverse = tuple(1 / m for m in inertia)
     step = lambda t, t_next, carry: no_squish_step(torque, inverse, t, t_next, *carry)
     return _Scheme(
-        start=lambda t0, q, omega: (q, _times(inertia, omega), torque(t0, q, omega)),
+        start=lambda t0, q, omega: (q, product(inertia, omega), torque(t0, q, omega)),
         first_step=step,
         step=step,
-        observe=lambda carry: (carry[0], _times(inverse, carry[1])),
+        observe=lambda carry: (carry[0], product(inverse, carry[1])),
     )
-
-
-def _times(a: Vec, b: Vec) -> Vec:
-    return tuple(x * y for x, y in zip(a, b, strict=True))
 
 
 def _run(dynamic, inertia, q, omega, times, *, static, method, batch_shape, first, every, count):

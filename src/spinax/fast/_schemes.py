@@ -11,6 +11,7 @@ from ._soa import (
     Quat,
     Vec,
     euler_equations,
+    product,
     sincos,
     times_pure,
 )
@@ -109,7 +110,7 @@ def no_squish_step(
         turned[i] = cos_2 * momentum[i] + sin_2 * momentum[j]
         turned[j] = cos_2 * momentum[j] - sin_2 * momentum[i]
         momentum = tuple(turned)
-    tau = torque(t_next, q, tuple(x * r for x, r in zip(momentum, inverse, strict=True)))
+    tau = torque(t_next, q, product(inverse, momentum))
     if tau is not None:
         momentum = tuple(x + (h / 2) * j for x, j in zip(momentum, tau, strict=True))
     return q, momentum, tau

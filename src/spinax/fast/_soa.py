@@ -72,6 +72,11 @@ def moments(body: RigidBody, batch_shape: tuple[int, ...], dtype) -> Float[Array
     return jnp.broadcast_to(diagonal, (*batch_shape, 3)).reshape(-1, 3)
 
 
+def product(a: Vec, b: Vec) -> Vec:
+    """The componentwise product ``(a1 b1, a2 b2, a3 b3)``, e.g. ``L = I ω`` in principal axes."""
+    return tuple(x * y for x, y in zip(a, b, strict=True))
+
+
 def cross(a: Vec, b: Vec) -> Vec:
     """``a × b`` (as ``spinax._math.cross``)."""
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
