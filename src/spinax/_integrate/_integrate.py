@@ -1,5 +1,6 @@
 """``spinax.integrate``: one entry point for a body or a batch of bodies."""
 
+import math
 from typing import Any, get_origin
 
 import diffrax as dfx
@@ -10,11 +11,10 @@ import jax.tree_util as jtu
 import optimistix as optx
 from jaxtyping import ArrayLike, Real
 
-from .._renormalise import Renormalise
+from ..solvers import Renormalise
 from ..dynamics import imex_terms
 from ..models import RigidBody, State
 from ._exact_path import exact_method, exact_solution
-from ._fast_path import fast_method, fast_solution
 from ._norms import PerBodyRMSNorm
 from ._representations import (
     AbstractRepresentation,
@@ -38,12 +38,11 @@ def integrate(
     saveat: dfx.SaveAt = _SAVE_T1,
     stepsize_controller: dfx.AbstractStepSizeController | None = None,
     adjoint: dfx.AbstractAdjoint = _ADJOINT,
-    max_steps: int | None = 4096,
+    max_steps: int | str | None = "auto",
     progress_meter: dfx.AbstractProgressMeter = _NO_PROGRESS,
     representation: str = "quaternion",
     args: Any = None,
     throw: bool = True,
-    fast: bool = True,
 ) -> dfx.Solution:
     """Integrate the rotation of a rigid body, or of a batch of N bodies, from ``t0`` to ``t1``.
 
@@ -58,17 +57,10 @@ def integrate(
     ``Tsit5()`` for the other representations) runs through ``diffrax.diffeqsolve`` and
     ``sol.stats["method"]`` names it. With ``stepsize_controller=None``: a given ``dt0`` means
     fixed steps (``ConstantStepSize``), no ``dt0`` means ``PIDController(rtol=atol=1e-8)``
-    (``1e-5`` in float32).
-
-    **Fast path.** A fixed-step run of ``Renormalise(spinax.solvers.RK4())`` or
-    ``spinax.solvers.NoSquish()`` on quaternions, with a principal-axes inertia, saving only at
-    ``t0``/``ts``/``t1`` on the step grid, with concrete ``t0``, ``t1``, ``dt0`` (a whole number
-    of steps) and a ``RecursiveCheckpointAdjoint`` (the default), goes to
-    ``spinax.fast.integrate_fixed``: the same steps
-    to round-off (1e-13), several times faster on batches, ``sol.stats["method"]`` =
-    ``"spinax.fast (rk4)"`` or ``"spinax.fast (no_squish)"``. Its step count is static, so new
-    times recompile; reverse-mode gradients are the general path's (same memory bound);
-    ``fast=False`` always steps through ``diffeqsolve``.
+    (``1e-5`` in float32). Quaternion runs step a ``spinax.ComponentState`` (one array per
+    component: the layout every spinax solver expects, and the fastest on CPU); the state is
+    converted once at entry and at each save. ``max_steps="auto"`` (the default) is the step
+    count for a fixed step with concrete times, else 4096.
 
     **Batches.** A state with leading axes ``(N,)`` (any batch shape, shared by the body's
     parameters by broadcasting) is stepped as one batched state in one compiled call: fixed-step
@@ -94,7 +86,6 @@ def integrate(
             as in ``diffrax.diffeqsolve`` (``throw=False`` reports failures such as
             ``max_steps`` through ``sol.result``).
         representation: see above.
-        fast: allow the fast path (see above).
 
     Returns:
         A ``diffrax.Solution`` whose ``ys`` (by default only at ``t1``) are ``State``s with a
@@ -108,13 +99,15 @@ def integrate(
         raise ValueError(f"state0 must be a spinax.State; got {type(state0)}")
     rep = parse_representation(representation)
     dtype = state0.omega.dtype
-    times = (t0, t1, dt0)  # as given: the fast path needs them concrete
+    times = (t0, t1, dt0)  # as given: a fixed step's count needs them concrete
     t0 = jnp.asarray(t0, dtype=dtype)
     t1 = jnp.asarray(t1, dtype=dtype)
     if t0.ndim or t1.ndim:
         raise ValueError(f"t0 and t1 must be scalars; got shapes {t0.shape} and {t1.shape}")
     if dt0 is not None:
         dt0 = jnp.asarray(dt0, dtype=dtype)
+    if max_steps == "auto":
+        max_steps = _fixed_step_count(*times, stepsize_controller)
 
     method = None
     if solver is None and isinstance(rep, QuaternionRepresentation):
@@ -132,18 +125,6 @@ def integrate(
             stepsize_controller = dfx.PIDController(rtol=tol, atol=tol)
         else:
             stepsize_controller = dfx.ConstantStepSize()
-    if fast:
-        found = fast_method(
-            body, *times, solver, saveat, stepsize_controller, adjoint, max_steps,
-            progress_meter, rep,
-        )  # fmt: skip
-        if found is not None:
-            general = lambda body, state0, args: integrate(
-                body, state0, t0, t1, dt0, solver=solver, saveat=saveat,
-                stepsize_controller=stepsize_controller, adjoint=adjoint, max_steps=max_steps,
-                representation=representation, args=args, throw=throw, fast=False,
-            ).ys  # fmt: skip
-            return fast_solution(body, state0, args, *found, general)
     batch_ndim = len(state0.batch_shape)
     if (
         batch_ndim
@@ -186,6 +167,19 @@ def _exact(body, state0, t0, t1, saveat, args, method) -> dfx.Solution:
     return exact_solution(body, state0, t0, t1, saveat, args, method)
 
 
+def _fixed_step_count(t0, t1, dt0, controller) -> int:
+    """``max_steps`` for ``"auto"``: the number of fixed steps (plus one for rounding) when the
+    step is fixed and the times are concrete numbers, else diffrax's usual 4096."""
+    fixed = controller is None or isinstance(controller, dfx.ConstantStepSize)
+    try:
+        span, step = float(t1) - float(t0), float(dt0)
+    except (TypeError, jax.errors.ConcretizationTypeError):
+        return 4096
+    if not fixed or not (math.isfinite(span) and math.isfinite(step)) or step == 0:
+        return 4096
+    return max(4096, math.ceil(abs(span / step) * (1 + 1e-12)) + 1)
+
+
 def _decoded(saveat: dfx.SaveAt, rep: AbstractRepresentation) -> dfx.SaveAt:
     """``saveat`` whose ``fn`` (in every ``SubSaveAt``) sees the decoded ``State``."""
 
@@ -214,8 +208,6 @@ def _step(
     args,
     throw,
 ) -> dfx.Solution:
-    if not isinstance(rep, QuaternionRepresentation):
-        saveat = _decoded(saveat, rep)
     sol = dfx.diffeqsolve(
         _terms(solver, body, rep),
         solver,
@@ -224,7 +216,7 @@ def _step(
         dt0,
         rep.encode(state0),
         args,
-        saveat=saveat,
+        saveat=_decoded(saveat, rep),
         stepsize_controller=stepsize_controller,
         adjoint=adjoint,
         max_steps=max_steps,

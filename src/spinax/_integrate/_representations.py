@@ -15,7 +15,7 @@ from jaxtyping import Array, Float
 
 from .. import euler, matrix, quaternion
 from ..dynamics import RigidBodyTerm
-from ..models import RigidBody, State
+from ..models import ComponentState, RigidBody, State
 
 
 class MatrixState(eqx.Module):
@@ -53,13 +53,14 @@ class AbstractRepresentation(eqx.Module):
 
 
 class QuaternionRepresentation(AbstractRepresentation):
-    """``State(q, ω)`` itself, stepped with ``RigidBodyTerm``."""
+    """``State(q, ω)`` as a ``ComponentState`` (structure of arrays), stepped with
+    ``RigidBodyTerm``: the layout every spinax solver steps."""
 
     def encode(self, state):
-        return state
+        return ComponentState.from_state(state)
 
     def decode(self, y):
-        return y
+        return y.to_state()
 
     def term(self, body):
         return RigidBodyTerm(body)

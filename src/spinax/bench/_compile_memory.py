@@ -9,7 +9,7 @@ import jax.numpy as jnp
 
 from .. import scenes
 from .._integrate import integrate
-from .._renormalise import Renormalise
+from ..solvers import Renormalise
 from ..models import PrincipalMoments, RigidBody, State
 from ..solvers import RK4
 from ._report import markdown_table

@@ -3,7 +3,7 @@
 import diffrax as dfx
 
 from .. import solvers
-from .._renormalise import Renormalise
+from ..solvers import Renormalise
 
 # Torque (force-field) evaluations per step, the dominant cost in DEM/MD (integrators.md §9);
 # splittings reuse the closing kick's torque (first same as last).

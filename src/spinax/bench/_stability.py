@@ -16,7 +16,7 @@ import numpy as np
 
 from .. import scenes
 from .._integrate import integrate
-from .._renormalise import Renormalise
+from ..solvers import Renormalise
 from ..analysis import kinetic_energy, orientation_error, quaternion_norm_error
 from ..models import PrincipalMoments, ProportionalDamping, RigidBody, State
 from ..solvers import RK4

@@ -16,7 +16,7 @@ import numpy as np
 
 from .. import scenes
 from .._integrate import integrate
-from .._renormalise import Renormalise
+from ..solvers import Renormalise
 from ..fast import integrate_fixed
 from ..models import PrincipalMoments, RigidBody, State
 from ..solvers import RK4, NoSquish

@@ -2,5 +2,6 @@
 
 from ._imex import DampingTerm as DampingTerm
 from ._imex import imex_terms as imex_terms
+from ._term import BodyQuery as BodyQuery
 from ._term import RigidBodyTerm as RigidBodyTerm
 from ._vector_field import vector_field as vector_field

@@ -1,5 +1,6 @@
 """Models: the state, inertia models, torque laws and the rigid body (layer 2)."""
 
+from ._body import ComponentBody as ComponentBody
 from ._body import RigidBody as RigidBody
 from ._euler_equations import euler_equations as euler_equations
 from ._inertia import AbstractDiagonalInertia as AbstractDiagonalInertia
@@ -8,6 +9,10 @@ from ._inertia import InertiaTensor as InertiaTensor
 from ._inertia import PrincipalMoments as PrincipalMoments
 from ._inertia import Sphere as Sphere
 from ._inertia import SymmetricTop as SymmetricTop
+from ._inertia_components import AbstractInertiaComponents as AbstractInertiaComponents
+from ._inertia_components import DiagonalInertiaComponents as DiagonalInertiaComponents
+from ._inertia_components import TensorInertiaComponents as TensorInertiaComponents
+from ._state import ComponentState as ComponentState
 from ._state import State as State
 from ._torque import AbstractTorque as AbstractTorque
 from ._torque import BodyTorque as BodyTorque

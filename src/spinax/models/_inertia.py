@@ -12,7 +12,13 @@ import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
 from .. import quaternion
+from .._components import stack, unstack
 from .._shapes import as_inexact, check_last_axis
+from ._inertia_components import (
+    AbstractInertiaComponents,
+    DiagonalInertiaComponents,
+    TensorInertiaComponents,
+)
 from ._validation import FINITE, POSITIVE, TRIANGLE, slack, validated
 
 
@@ -39,6 +45,10 @@ class AbstractInertia(eqx.Module):
     def principal(self) -> tuple[Float[Array, "*batch 3"], Float[Array, "*batch 4"]]:
         """Principal moments and ``q_bp``, the rotation taking principal to body components."""
 
+    @abc.abstractmethod
+    def components(self) -> AbstractInertiaComponents:
+        """The model on body-frame components, with its loop invariants (computed here, once)."""
+
 
 class AbstractDiagonalInertia(AbstractInertia):
     """An inertia whose body frame is principal: ``I = diag(I1, I2, I3)``."""
@@ -59,6 +69,9 @@ class AbstractDiagonalInertia(AbstractInertia):
     def principal(self) -> tuple[Float[Array, "*batch 3"], Float[Array, "*batch 4"]]:
         moments = self.diagonal()
         return moments, quaternion.identity(moments.shape[:-1], moments.dtype)
+
+    def components(self) -> DiagonalInertiaComponents:
+        return DiagonalInertiaComponents(unstack(self.diagonal()))
 
 
 class Sphere(AbstractDiagonalInertia):
@@ -175,33 +188,22 @@ class InertiaTensor(AbstractInertia):
     def tensor(self) -> Float[Array, "*batch 3 3"]:
         return self.matrix
 
+    def components(self) -> TensorInertiaComponents:
+        return TensorInertiaComponents(self.matrix)
+
     def apply(self, omega: Float[ArrayLike, "*batch 3"]) -> Float[Array, "*batch 3"]:
-        omega = check_last_axis(omega, 3, "omega")
-        shape = jnp.broadcast_shapes(self.matrix.shape[:-2], omega.shape[:-1])
-        matrix = jnp.broadcast_to(self.matrix, (*shape, 3, 3))
-        omega = jnp.broadcast_to(omega, (*shape, 3))
-        return jnp.sum(matrix * omega[..., None, :], axis=-1)
+        return self._on_components("apply", check_last_axis(omega, 3, "omega"))
 
     def solve(self, L: Float[ArrayLike, "*batch 3"]) -> Float[Array, "*batch 3"]:
         """``I⁻¹ L`` by an unrolled 3×3 Cholesky factorisation ``I = C Cᵀ`` and two triangular
-        solves: elementwise over the batch, so it vectorises, and differentiable (Golub & Van
-        Loan, *Matrix Computations*, 4th ed., Algorithm 4.2.1)."""
-        L = check_last_axis(L, 3, "L")
-        # Symmetrised, so the gradient with respect to the matrix is symmetric too.
-        a = 0.5 * (self.matrix + jnp.swapaxes(self.matrix, -1, -2))
-        c11 = jnp.sqrt(a[..., 0, 0])
-        c21 = a[..., 1, 0] / c11
-        c31 = a[..., 2, 0] / c11
-        c22 = jnp.sqrt(a[..., 1, 1] - c21 * c21)
-        c32 = (a[..., 2, 1] - c31 * c21) / c22
-        c33 = jnp.sqrt(a[..., 2, 2] - c31 * c31 - c32 * c32)
-        y1 = L[..., 0] / c11
-        y2 = (L[..., 1] - c21 * y1) / c22
-        y3 = (L[..., 2] - c31 * y1 - c32 * y2) / c33
-        x3 = y3 / c33
-        x2 = (y2 - c32 * x3) / c22
-        x1 = (y1 - c21 * x2 - c31 * x3) / c11
-        return jnp.stack([x1, x2, x3], axis=-1)
+        solves (``TensorInertiaComponents``): elementwise over the batch, so it vectorises,
+        and differentiable."""
+        return self._on_components("solve", check_last_axis(L, 3, "L"))
+
+    def _on_components(self, method: str, x: Array) -> Array:
+        shape = jnp.broadcast_shapes(self.matrix.shape[:-2], x.shape[:-1])
+        x = jnp.broadcast_to(x, (*shape, 3))
+        return stack(getattr(self.components(), method)(unstack(x)))
 
     def diagonal(self) -> Float[Array, "*batch 3"]:
         raise ValueError(

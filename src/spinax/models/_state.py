@@ -4,6 +4,7 @@ import equinox as eqx
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
+from .. import _components
 from .._math import safe_norm
 from .._shapes import check_last_axis
 
@@ -46,3 +47,37 @@ class State(eqx.Module):
         """
         norm = safe_norm(self.q)[..., None]
         return State(self.q / jnp.where(norm > 0, norm, 1), self.omega)
+
+
+class ComponentState(eqx.Module):
+    """A ``State`` as a structure of arrays: the solvers' layout inside ``diffeqsolve``.
+
+    ``q = (q0, q1, q2, q3)`` and ``omega = (ω1, ω2, ω3)`` (body frame), each component an array
+    of the batch's shape. Elementwise arithmetic on it runs with unit stride over the bodies,
+    which XLA on CPU vectorises; ``(N, 4)`` and ``(N, 3)`` arrays need strided access for the
+    same formulas (docs/benchmarks.md). ``spinax.integrate`` converts once at entry and when
+    saving. The same Module holds time derivatives (``ComponentState(q̇, ω̇)``).
+
+    Attributes:
+        q: the four components of ``q = q^GB``, each ``(*batch,)``.
+        omega: the three components of ``ω^B``, each ``(*batch,)``.
+    """
+
+    q: tuple[Array, Array, Array, Array]
+    omega: tuple[Array, Array, Array]
+
+    @staticmethod
+    def from_state(state: State) -> "ComponentState":
+        """The components of a ``State``."""
+        return ComponentState(
+            tuple(state.q[..., i] for i in range(4)), tuple(state.omega[..., i] for i in range(3))
+        )
+
+    def to_state(self) -> State:
+        """The ``State`` of these components (any leading axes, e.g. saved times, kept)."""
+        stack = lambda xs: jnp.stack(jnp.broadcast_arrays(*xs), axis=-1)
+        return State(stack(self.q), stack(self.omega))
+
+    def projected(self) -> "ComponentState":
+        """``q ← q / |q|`` (``spinax.solvers.Renormalise``'s projection); a zero q becomes NaN."""
+        return ComponentState(_components.normalise(self.q), self.omega)

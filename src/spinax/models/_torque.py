@@ -13,10 +13,12 @@ import equinox as eqx
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float, Real
 
+from .. import _components as c
 from .. import quaternion
 from .._math import cross
 from .._shapes import as_inexact, check_last_axis
 from ._inertia import AbstractInertia
+from ._inertia_components import AbstractInertiaComponents, Torque
 from ._state import State
 from ._validation import FINITE, NON_NEGATIVE, validated
 
@@ -47,6 +49,25 @@ class AbstractTorque(eqx.Module):
         """The torque on a body of the given inertia (only some laws need the inertia)."""
         return self(t, state, args)
 
+    def on_components(
+        self,
+        inertia: AbstractInertia,
+        components: AbstractInertiaComponents,
+        t: Real[ArrayLike, ""],
+        q: c.Quat,
+        omega: c.Vec,
+        args: Any = None,
+    ) -> Torque:
+        """The law on components (``spinax.ComponentState``'s layout): ``T^B`` as three arrays,
+        or ``None`` for a law that is identically zero.
+
+        ``components`` is ``inertia.components()``, computed once per run. This default stacks
+        the components into a ``State`` and calls ``on``, so every law works; the built-in laws
+        override it with the same formula on components (no stacking).
+        """
+        state = State(c.stack(q), c.stack(omega))
+        return c.unstack(self.on(inertia, t, state, args))
+
     def __add__(self, other: "AbstractTorque") -> "TorqueSum":
         if not isinstance(other, AbstractTorque):
             return NotImplemented
@@ -69,12 +90,23 @@ class TorqueSum(AbstractTorque):
         parts = (torque.on(inertia, t, state, args) for torque in self.torques)
         return sum(parts, jnp.zeros_like(state.omega))
 
+    def on_components(self, inertia, components, t, q, omega, args=None):
+        total = None
+        for torque in self.torques:
+            part = torque.on_components(inertia, components, t, q, omega, args)
+            if part is not None:
+                total = part if total is None else c.add(total, part)
+        return total
+
 
 class NoTorque(AbstractTorque):
     """A torque-free body: ``T^B = 0``."""
 
     def __call__(self, t, state, args=None):
         return jnp.zeros_like(state.omega)
+
+    def on_components(self, inertia, components, t, q, omega, args=None):
+        return None
 
 
 class BodyTorque(AbstractTorque):
@@ -94,6 +126,9 @@ class BodyTorque(AbstractTorque):
     def __call__(self, t, state, args=None):
         return _like_omega(self.value, state)
 
+    def on_components(self, inertia, components, t, q, omega, args=None):
+        return c.unstack(self.value.astype(omega[0].dtype))
+
 
 class GlobalTorque(AbstractTorque):
     """A torque constant in the global frame: ``T^B = Rᵀ T^G = q* [0, T^G] q``.
@@ -111,6 +146,9 @@ class GlobalTorque(AbstractTorque):
     def __call__(self, t, state, args=None):
         return _to_body(state, _like_omega(self.value, state))
 
+    def on_components(self, inertia, components, t, q, omega, args=None):
+        return c.rotate_inverse(q, c.unstack(self.value.astype(omega[0].dtype)))
+
 
 class Damping(AbstractTorque):
     """Linear viscous damping ``T^B = −c ω^B``.
@@ -127,8 +165,16 @@ class Damping(AbstractTorque):
         self.coefficient = validated("Damping", as_inexact(coefficient), [FINITE, NON_NEGATIVE])
 
     def __call__(self, t, state, args=None):
-        c, omega = jnp.broadcast_arrays(self.coefficient, state.omega)
-        return -c * omega
+        coefficient, omega = jnp.broadcast_arrays(self.coefficient, state.omega)
+        return -coefficient * omega
+
+    def on_components(self, inertia, components, t, q, omega, args=None):
+        coefficient = self.coefficient.astype(omega[0].dtype)
+        if coefficient.ndim and coefficient.shape[-1] == 3:
+            return tuple(-ci * wi for ci, wi in zip(c.unstack(coefficient), omega, strict=True))
+        if coefficient.ndim:  # (N, 1): isotropic, one per body
+            coefficient = coefficient[..., 0]
+        return tuple(-coefficient * wi for wi in omega)
 
 
 class ProportionalDamping(AbstractTorque):
@@ -158,6 +204,10 @@ class ProportionalDamping(AbstractTorque):
         L = inertia.apply(state.omega)
         gamma, L = jnp.broadcast_arrays(self.gamma[..., None], L)
         return -gamma * L
+
+    def on_components(self, inertia, components, t, q, omega, args=None):
+        gamma = self.gamma.astype(omega[0].dtype)
+        return tuple(-gamma * x for x in components.apply(omega))
 
 
 class Gravity(AbstractTorque):
@@ -191,6 +241,11 @@ class Gravity(AbstractTorque):
         weight_body = _to_body(state, _like_omega(mass * g, state))
         offset, weight_body = jnp.broadcast_arrays(self.offset, weight_body)
         return _like_omega(cross(offset, weight_body), state)
+
+    def on_components(self, inertia, components, t, q, omega, args=None):
+        dtype = omega[0].dtype
+        weight = c.scale(self.mass.astype(dtype), c.unstack(self.g.astype(dtype)))
+        return c.cross(c.unstack(self.offset.astype(dtype)), c.rotate_inverse(q, weight))
 
 
 class TorqueFunction(AbstractTorque):

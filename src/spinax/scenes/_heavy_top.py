@@ -5,7 +5,7 @@ import jax
 import jax.numpy as jnp
 
 from .. import quaternion
-from .._renormalise import Renormalise
+from ..solvers import Renormalise
 from ..dynamics import RigidBodyTerm
 from ..models import Gravity, RigidBody, State, SymmetricTop
 from ._scene import Scene

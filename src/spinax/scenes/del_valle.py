@@ -156,7 +156,7 @@ def paper_dts() -> np.ndarray:
 
 def _methods():
     from .. import solvers
-    from .._renormalise import Renormalise
+    from ..solvers import Renormalise
 
     return {
         "RK4 (renormalised)": Renormalise(solvers.RK4()),

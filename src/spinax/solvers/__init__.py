@@ -10,6 +10,7 @@ from ._interpolation import SlerpInterpolation as SlerpInterpolation
 from ._lie_euler import LieEuler as LieEuler
 from ._no_squish import NoSquish as NoSquish
 from ._no_squish4 import NoSquish4 as NoSquish4
+from ._renormalise import Renormalise as Renormalise
 from ._rk4 import RK4 as RK4
 from ._rkmk4 import RKMK4 as RKMK4
 from ._rkmk32 import RKMK32 as RKMK32

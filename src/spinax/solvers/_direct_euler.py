@@ -2,7 +2,8 @@
 
 import diffrax as dfx
 
-from ..models import State
+from .._components import axpy
+from ..models import ComponentState
 from ._base import AbstractRotationSolver
 from ._dem_common import euler_quaternion_step, explicit_start
 
@@ -23,8 +24,8 @@ class DirectEuler(AbstractRotationSolver):
     def order(self, terms):
         return 1
 
-    def step(self, terms, t0, t1, y0: State, args, solver_state, made_jump):
+    def step(self, terms, t0, t1, y0: ComponentState, args, solver_state, made_jump):
         _, h, _, omega_dot = explicit_start(terms, t0, t1, y0, args)
-        omega1 = y0.omega + h * omega_dot
-        y1 = State(euler_quaternion_step(y0.q, omega1, h), omega1)
+        omega1 = axpy(h, omega_dot, y0.omega)
+        y1 = ComponentState(euler_quaternion_step(y0.q, omega1, h), omega1)
         return y1, None, dict(y0=y0, y1=y1), None, dfx.RESULTS.successful

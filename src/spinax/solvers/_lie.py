@@ -2,24 +2,22 @@
 
 The solvers act on ``(q, ω) ∈ S³ × R³`` from the right, ``(q, ω)·(σ, δ) = (q ⊗ Exp(σ), ω + δ)``,
 so the generator of q̇ = ½ q ⊗ [0, ω^B] is the body-frame ω itself (Celledoni, Marthinsen &
-Owren, J. Comput. Phys. 257, 1040 (2014), §2; integrators.md §5).
+Owren, J. Comput. Phys. 257, 1040 (2014), §2). Everything is on components
+(``spinax.ComponentState``'s layout).
 """
 
 import jax.numpy as jnp
-from jaxtyping import Array, ArrayLike, Float
+from jaxtyping import Array
 
-from .. import quaternion
-from .._math import cross
+from .._components import Quat, Vec, cross, dot, exp, multiply
 
 
-def translate(
-    q: Float[ArrayLike, "*batch 4"], sigma: Float[ArrayLike, "*batch 3"]
-) -> Float[Array, "*batch 4"]:
+def translate(q: Quat, sigma: Vec) -> Quat:
     """Right translation ``q ⊗ Exp(σ)`` by the body-frame rotation vector ``σ``."""
-    return quaternion.multiply(q, quaternion.from_rotvec(sigma))
+    return multiply(q, exp(sigma))
 
 
-def _dexpinv_coefficient(angle_sq: Float[Array, "*batch"]) -> Float[Array, "*batch"]:
+def _dexpinv_coefficient(angle_sq: Array) -> Array:
     """``c(α) = (1 − (α/2) cot(α/2)) / α²`` as a function of ``α²``.
 
     Near 0 the closed form cancels, so the series ``1/12 + α²/720 + α⁴/30240`` is used for
@@ -33,17 +31,15 @@ def _dexpinv_coefficient(angle_sq: Float[Array, "*batch"]) -> Float[Array, "*bat
     return jnp.where(small, series, closed)
 
 
-def dexpinv(
-    sigma: Float[ArrayLike, "*batch 3"], v: Float[ArrayLike, "*batch 3"]
-) -> Float[Array, "*batch 3"]:
+def dexpinv(sigma: Vec, v: Vec) -> Vec:
     """Inverse derivative of Exp for the right action: if ``q(t) = q₀ ⊗ Exp(σ(t))`` moves with
     body-frame angular velocity ``ω`` then ``σ̇ = dexpinv(σ, ω)``.
 
     ``dexp⁻¹_{−σ}(v) = v + ½ σ × v + c(|σ|) σ × (σ × v)`` on so(3) ≅ R³, exact for ``|σ| < 2π``
-    (Iserles, Munthe-Kaas, Nørsett & Zanna, Acta Numerica 9, 215 (2000), §2.3; the sign of
-    the bracket terms is that of the right action, integrators.md §5).
+    (Iserles, Munthe-Kaas, Nørsett & Zanna, Acta Numerica 9, 215 (2000), §2.3, with the sign
+    of the bracket terms for the right action).
     """
-    sigma, v = jnp.broadcast_arrays(jnp.asarray(sigma), jnp.asarray(v))
     sigma_x_v = cross(sigma, v)
-    c = _dexpinv_coefficient(jnp.sum(sigma * sigma, axis=-1))[..., None]
-    return v + sigma_x_v / 2 + c * cross(sigma, sigma_x_v)
+    c = _dexpinv_coefficient(dot(sigma, sigma))
+    twice = cross(sigma, sigma_x_v)
+    return tuple(a + b / 2 + c * d for a, b, d in zip(v, sigma_x_v, twice, strict=True))

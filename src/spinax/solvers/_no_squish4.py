@@ -4,8 +4,8 @@ from typing import ClassVar
 
 import equinox as eqx
 
-from ..models import RigidBody
-from ._no_squish import no_squish_flow
+from ..models import ComponentBody
+from ._no_squish import no_squish_drift
 from ._splitting import AbstractSplitting
 
 _CBRT2 = 2 ** (1 / 3)
@@ -31,5 +31,5 @@ class NoSquish4(AbstractSplitting):
     def order(self, terms):
         return 4
 
-    def flow(self, body: RigidBody, h, q, omega):
-        return no_squish_flow(body.inertia, h, q, omega, self.substeps)
+    def drift(self, body: ComponentBody, h, q, momentum):
+        return no_squish_drift(body, h, q, momentum, self.substeps)

@@ -6,7 +6,7 @@ import diffrax as dfx
 import equinox as eqx
 import jax.tree_util as jtu
 
-from .models import State
+from ..models import State
 
 
 def _project(y):

@@ -1,0 +1,198 @@
+"""Rotation algebra on components: a quaternion as four arrays, a vector as three.
+
+The solvers hold a batch of bodies as a structure of arrays (``spinax.ComponentState``): one
+array per component, each of the batch's shape, instead of ``(..., 4)`` and ``(..., 3)``.
+XLA on CPU then emits loops with unit stride over the bodies that vectorise, where the
+interleaved layout needs strided access (docs/benchmarks.md). The array functions of
+``spinax.quaternion`` and ``spinax._math`` are these functions applied to the unstacked last
+axis, so each formula has one home. Every function broadcasts its components.
+"""
+
+import math
+
+import jax.numpy as jnp
+from jax import lax
+from jaxtyping import Array, ArrayLike
+
+Quat = tuple[Array, Array, Array, Array]
+Vec = tuple[Array, Array, Array]
+
+
+def unstack(x: ArrayLike) -> tuple[Array, ...]:
+    """The components of ``x`` along its last axis."""
+    x = jnp.asarray(x)
+    return tuple(x[..., i] for i in range(x.shape[-1]))
+
+
+def stack(components: tuple[ArrayLike, ...]) -> Array:
+    """Inverse of ``unstack``: the components as the last axis (broadcast to one shape)."""
+    return jnp.stack(jnp.broadcast_arrays(*components), axis=-1)
+
+
+def add(a: tuple, b: tuple) -> tuple:
+    """``a + b`` componentwise."""
+    return tuple(x + y for x, y in zip(a, b, strict=True))
+
+
+def axpy(alpha, x: tuple, y: tuple) -> tuple:
+    """``y + α x`` componentwise (``α`` a scalar or an array of the batch's shape)."""
+    return tuple(b + alpha * a for a, b in zip(x, y, strict=True))
+
+
+def scale(alpha, x: tuple) -> tuple:
+    """``α x`` componentwise."""
+    return tuple(alpha * a for a in x)
+
+
+def product(a: Vec, b: Vec) -> Vec:
+    """The componentwise product ``(a1 b1, a2 b2, a3 b3)``, e.g. ``L = I ω`` in principal axes."""
+    return tuple(x * y for x, y in zip(a, b, strict=True))
+
+
+def dot(a: tuple, b: tuple) -> Array:
+    """``a · b`` over the components."""
+    out = a[0] * b[0]
+    for x, y in zip(a[1:], b[1:], strict=True):
+        out = out + x * y
+    return out
+
+
+def cross(a: Vec, b: Vec) -> Vec:
+    """The cross product ``a × b``."""
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def multiply(a: Quat, b: Quat) -> Quat:
+    """Hamilton product ``a ⊗ b = (a0 b0 − a·b, a0 b + b0 a + a × b)``."""
+    av, bv = a[1:], b[1:]
+    scalar = a[0] * b[0] - dot(av, bv)
+    c = cross(av, bv)
+    return (scalar, *(a[0] * bv[i] + b[0] * av[i] + c[i] for i in range(3)))
+
+
+def conjugate(q: Quat) -> Quat:
+    """``q* = (q0, −q1, −q2, −q3)``."""
+    return (q[0], -q[1], -q[2], -q[3])
+
+
+def times_pure(q: Quat, v: Vec) -> Quat:
+    """``q ⊗ [0, v]``: twice the quaternion rate ``q̇ = ½ q ⊗ [0, ω^B]`` for ``v = ω^B``."""
+    qv = q[1:]
+    c = cross(qv, v)
+    return (-dot(qv, v), *(q[0] * v[i] + c[i] for i in range(3)))
+
+
+def rotate(q: Quat, v: Vec) -> Vec:
+    """``v^G = q v^B q*`` for a unit ``q``, as ``v + q0 t + u × t`` with ``t = 2 u × v``
+    (15 multiplications fewer than two Hamilton products)."""
+    u = q[1:]
+    t = scale(2, cross(u, v))
+    c = cross(u, t)
+    return tuple(v[i] + q[0] * t[i] + c[i] for i in range(3))
+
+
+def rotate_inverse(q: Quat, v: Vec) -> Vec:
+    """``v^B = q* v^G q``: global components to body components."""
+    return rotate(conjugate(q), v)
+
+
+def sinc_half(theta_sq: ArrayLike) -> Array:
+    """``sin(θ/2)/θ`` as a function of ``θ²``, with its Taylor series near 0.
+
+    ``½ − θ²/48 + θ⁴/3840`` is exact to float64 round-off for ``θ² < 1e-4`` (next term
+    ``θ⁶/645120``); the double ``where`` keeps gradients finite at ``θ = 0``.
+    """
+    theta_sq = jnp.asarray(theta_sq)
+    small = theta_sq < 1e-4
+    theta = jnp.sqrt(jnp.where(small, 1, theta_sq))
+    return jnp.where(small, 0.5 - theta_sq / 48 + theta_sq**2 / 3840, jnp.sin(theta / 2) / theta)
+
+
+def exp(r: Vec) -> Quat:
+    """Exponential map: the rotation vector ``r = θ n`` to ``(cos θ/2, n sin θ/2)``.
+
+    ``cos(θ/2)`` is taken as a function of ``θ²`` too, so values and gradients stay finite at
+    ``r = 0``.
+    """
+    theta_sq = dot(r, r)
+    small = theta_sq < 1e-4
+    theta = jnp.sqrt(jnp.where(small, 1, theta_sq))
+    cos_half = jnp.where(small, 1 - theta_sq / 8 + theta_sq**2 / 384, jnp.cos(theta / 2))
+    s = sinc_half(theta_sq)
+    return (cos_half, *(s * x for x in r))
+
+
+def log(q: Quat) -> Vec:
+    """Logarithm map of a unit quaternion: ``θ n`` with ``θ ∈ [0, π]`` (the shorter arc;
+    ``q`` and ``−q`` give the same vector, except at exactly ``θ = π``).
+
+    ``θ/|v| = 2 atan2(|v|, |w|)/|v|`` with ``(w, v) = ±q``, ``w >= 0``; for ``|v|² < 1e-5`` the
+    series ``(2/w)(1 − x²/3 + x⁴/5)``, ``x = |v|/w``, is exact to round-off (next term x⁶/7) and
+    keeps the gradient finite at the identity (double ``where``).
+    """
+    sign = jnp.where(q[0] < 0, -1, 1).astype(q[0].dtype)
+    w, v = sign * q[0], scale(sign, q[1:])
+    v_sq = dot(v, v)
+    small = v_sq < 1e-5
+    v_norm = jnp.sqrt(jnp.where(small, 1, v_sq))
+    w_small = jnp.where(small, w, 1)
+    x_sq = v_sq / (w_small * w_small)
+    series = (2 / w_small) * (1 - x_sq / 3 + x_sq * x_sq / 5)
+    exact = 2 * jnp.atan2(v_norm, jnp.where(small, 1, w)) / v_norm
+    return scale(jnp.where(small, series, exact), v)
+
+
+def slerp(q0: Quat, q1: Quat, s: ArrayLike) -> Quat:
+    """Spherical linear interpolation ``q₀ ⊗ Exp(s Log(q₀* ⊗ q₁))`` between unit quaternions
+    along the shorter arc: unit norm for every ``s``, ``q₀`` at ``s = 0`` and ``±q₁`` at
+    ``s = 1`` (Shoemake, SIGGRAPH 1985)."""
+    return multiply(q0, exp(scale(s, log(multiply(conjugate(q0), q1)))))
+
+
+def normalise(q: Quat) -> Quat:
+    """``q / |q|`` as ``q · rsqrt(q·q)``: one reciprocal square root for four products.
+
+    No guard for ``q = 0``: a zero quaternion becomes NaN (a select here keeps XLA:CPU from
+    vectorising the fused step; ``spinax.integrate`` rejects zero quaternions at entry).
+    """
+    r = lax.rsqrt(dot(q, q))
+    return tuple(x * r for x in q)
+
+
+# π/2 as a 33-bit head (so that n·head is exact for |n| < 2²⁰) and the rest (Cody & Waite,
+# "Software Manual for the Elementary Functions", 1980): r = x − n π/2 to ~1e-27 absolute.
+_PI_2_HEAD = 1.5707963267341256
+_PI_2_TAIL = 6.077100506506192e-11
+# Taylor coefficients of (sin r − r)/r³ and (cos r − 1)/r² in z = r², exact to 1e-19 on |r| ≤ π/4.
+_SIN = tuple((-1) ** k / math.factorial(2 * k + 1) for k in range(1, 9))
+_COS = tuple((-1) ** k / math.factorial(2 * k) for k in range(1, 10))
+
+
+def _horner(z: Array, coefficients: tuple[float, ...]) -> Array:
+    acc = coefficients[-1]
+    for c in coefficients[-2::-1]:
+        acc = c + z * acc
+    return acc
+
+
+def sincos(x: Array) -> tuple[Array, Array]:
+    """``(sin x, cos x)`` by arithmetic that XLA vectorises (1 ulp absolute in float64).
+
+    XLA:CPU calls scalar libm for float64 ``sin``/``cos``; NO_SQUISH needs five pairs per body
+    and step, which then dominate its cost. Here: reduction to ``r ∈ [−π/4, π/4]`` with
+    ``x = n π/2 + r`` (valid for ``|x| < 2²⁰``, far beyond a rotation per sub-step), Taylor
+    polynomials in ``r²``, and the quadrant ``n mod 4`` by selects. Gradients are those of the
+    polynomials (``cos``, ``−sin`` to round-off). Other dtypes keep ``jnp.sin``/``jnp.cos``,
+    which XLA already vectorises.
+    """
+    if x.dtype != jnp.float64:
+        return jnp.sin(x), jnp.cos(x)
+    n = jnp.round(x * (2 / math.pi))
+    r = (x - n * _PI_2_HEAD) - n * _PI_2_TAIL
+    z = r * r
+    s = r + r * z * _horner(z, _SIN)
+    c = 1 + z * _horner(z, _COS)
+    quadrant = n.astype(jnp.int64) & 3
+    sin = jnp.where(quadrant == 0, s, jnp.where(quadrant == 1, c, jnp.where(quadrant == 2, -s, -c)))
+    cos = jnp.where(quadrant == 0, c, jnp.where(quadrant == 1, -s, jnp.where(quadrant == 2, -c, s)))
+    return sin, cos

@@ -1,0 +1,115 @@
+"""Inertia in component form: what a solver needs of ``I``, computed once per run.
+
+``AbstractInertia.components()`` gives one of these. Each holds loop invariants (reciprocals,
+Euler's coefficients, a Cholesky factor) so that inside a step only multiplications remain:
+a division per component and stage was half the cost of a fused RK4 step on XLA:CPU, which
+does not hoist them out of the time loop (docs/benchmarks.md).
+"""
+
+import abc
+
+import equinox as eqx
+import jax.numpy as jnp
+from jaxtyping import Array
+
+from .._components import Vec, add, cross, product
+
+Torque = Vec | None  # None: a torque-free body (no additions at all)
+
+
+class AbstractInertiaComponents(eqx.Module):
+    """``I`` acting on body-frame components ``(x1, x2, x3)``, each of the batch's shape."""
+
+    @abc.abstractmethod
+    def apply(self, omega: Vec) -> Vec:
+        """``L^B = I ω^B``."""
+
+    @abc.abstractmethod
+    def solve(self, L: Vec) -> Vec:
+        """``ω^B = I⁻¹ L^B``."""
+
+    def euler(self, omega: Vec, torque: Torque) -> Vec:
+        """Euler's equations ``ω̇^B = I⁻¹ (T^B − ω^B × I ω^B)`` (``torque=None``: zero)."""
+        gyro = cross(omega, self.apply(omega))
+        moment = tuple(-g for g in gyro) if torque is None else add(torque, tuple(-g for g in gyro))
+        return self.solve(moment)
+
+
+class DiagonalInertiaComponents(AbstractInertiaComponents):
+    """Principal moments, their reciprocals and Euler's coefficients.
+
+    Attributes:
+        moments: ``(I1, I2, I3)``.
+        inverse: ``(1/I1, 1/I2, 1/I3)``.
+        gyro: ``((I2 − I3)/I1, (I3 − I1)/I2, (I1 − I2)/I3)``.
+    """
+
+    moments: Vec
+    inverse: Vec
+    gyro: Vec
+
+    def __init__(self, moments: Vec):
+        i1, i2, i3 = moments
+        self.moments = moments
+        self.inverse = (1 / i1, 1 / i2, 1 / i3)
+        self.gyro = ((i2 - i3) / i1, (i3 - i1) / i2, (i1 - i2) / i3)
+
+    def apply(self, omega: Vec) -> Vec:
+        return product(self.moments, omega)
+
+    def solve(self, L: Vec) -> Vec:
+        return product(self.inverse, L)
+
+    def euler(self, omega: Vec, torque: Torque) -> Vec:
+        """Euler's component form ``ω̇1 = (I2 − I3)/I1 ω2 ω3 + T1/I1`` and cyclic (Euler 1765)."""
+        w1, w2, w3 = omega
+        gyro = (self.gyro[0] * (w2 * w3), self.gyro[1] * (w3 * w1), self.gyro[2] * (w1 * w2))
+        if torque is None:
+            return gyro
+        return tuple(g + r * t for g, r, t in zip(gyro, self.inverse, torque, strict=True))
+
+
+class TensorInertiaComponents(AbstractInertiaComponents):
+    """A full symmetric tensor: its six entries and its Cholesky factor ``I = C Cᵀ``.
+
+    The solve is two triangular solves with the reciprocal diagonal of ``C`` precomputed
+    (Golub & Van Loan, *Matrix Computations*, 4th ed., Algorithm 4.2.1).
+
+    Attributes:
+        entries: ``(I11, I22, I33, I12, I13, I23)``.
+        factor: ``(c11⁻¹, c21, c31, c22⁻¹, c32, c33⁻¹)`` of the lower-triangular ``C``.
+        matrix: ``I`` itself, ``(*batch, 3, 3)``, for ``principal``.
+    """
+
+    entries: tuple[Array, ...]
+    factor: tuple[Array, ...]
+    matrix: Array
+
+    def __init__(self, matrix: Array):
+        a = 0.5 * (matrix + jnp.swapaxes(matrix, -1, -2))  # symmetric gradients
+        a11, a22, a33 = a[..., 0, 0], a[..., 1, 1], a[..., 2, 2]
+        a12, a13, a23 = a[..., 0, 1], a[..., 0, 2], a[..., 1, 2]
+        c11 = jnp.sqrt(a11)
+        c21, c31 = a12 / c11, a13 / c11
+        c22 = jnp.sqrt(a22 - c21 * c21)
+        c32 = (a23 - c31 * c21) / c22
+        c33 = jnp.sqrt(a33 - c31 * c31 - c32 * c32)
+        self.entries = (a11, a22, a33, a12, a13, a23)
+        self.factor = (1 / c11, c21, c31, 1 / c22, c32, 1 / c33)
+        self.matrix = matrix
+
+    def apply(self, omega: Vec) -> Vec:
+        a11, a22, a33, a12, a13, a23 = self.entries
+        w1, w2, w3 = omega
+        return (a11 * w1 + a12 * w2 + a13 * w3, a12 * w1 + a22 * w2 + a23 * w3,
+                a13 * w1 + a23 * w2 + a33 * w3)  # fmt: skip
+
+    def solve(self, L: Vec) -> Vec:
+        r11, c21, c31, r22, c32, r33 = self.factor
+        y1 = L[0] * r11
+        y2 = (L[1] - c21 * y1) * r22
+        y3 = (L[2] - c31 * y1 - c32 * y2) * r33
+        x3 = y3 * r33
+        x2 = (y2 - c32 * x3) * r22
+        x1 = (y1 - c21 * x2 - c31 * x3) * r11
+        return (x1, x2, x3)
