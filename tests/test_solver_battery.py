@@ -10,7 +10,11 @@ step size and step count passed as arrays) and must show:
   top with an added time-dependent body torque, against a tight Dopri8 reference;
 * ``| |q| − 1 | <= 1e-13`` after 10,000 steps (norm-preserving methods);
 * a ``vmap`` over bodies and one batched state (leading axis N) equal to a loop over bodies;
-* no recompilation when called again with new numeric values (inertia, torque, dt, steps).
+* no recompilation when called again with new numeric values (inertia, torque, dt, steps);
+* one NaN body in a batch leaves the others bit for bit alone;
+* finite gradients from the identity at rest with equal moments.
+
+Every solver class that ``spinax.solvers`` exports has a case.
 """
 
 import collections
@@ -81,9 +85,11 @@ TRACES = collections.Counter()
 
 
 def _steps(solver, body, state0, dt, steps):
+    """``steps`` steps on the solvers' layout, ``ComponentState``, converted once each way."""
     term = spinax.RigidBodyTerm(body)
     t0 = jnp.zeros_like(dt)
-    solver_state = solver.init(term, t0, dt, state0, None)
+    y0 = spinax.ComponentState.from_state(state0)
+    solver_state = solver.init(term, t0, dt, y0, None)
 
     def one_step(i, carry):
         y, s = carry
@@ -91,7 +97,7 @@ def _steps(solver, body, state0, dt, steps):
         y, _, _, s, _ = solver.step(term, ta, ta + dt, y, None, s, False)
         return y, s
 
-    return lax.fori_loop(0, steps, one_step, (state0, solver_state))[0]
+    return lax.fori_loop(0, steps, one_step, (y0, solver_state))[0].to_state()
 
 
 @eqx.filter_jit
@@ -252,3 +258,53 @@ def test_no_recompilation_for_new_values(case):
     )
     run(solver, other, state, jnp.asarray(0.03), jnp.asarray(7))
     assert TRACES[repr(solver)] == traces
+
+
+def test_every_exported_solver_has_a_case():
+    exported = {
+        obj
+        for name in dir(spinax.solvers)
+        if isinstance(obj := getattr(spinax.solvers, name), type)
+        and issubclass(obj, dfx.AbstractSolver)
+        and not getattr(obj, "__abstractmethods__", None)
+    }
+    covered = set()
+    for case in CASES:
+        solver = case[1]()
+        while isinstance(solver, spinax.solvers.Renormalise):
+            covered.add(spinax.solvers.Renormalise)
+            solver = solver.solver
+        covered.add(type(solver))
+    missing = sorted(cls.__name__ for cls in exported - covered)
+    assert not missing, f"solvers without a battery case: {missing}"
+
+
+@pytest.mark.parametrize("case", CASES, ids=IDS)
+def test_one_nan_body_leaves_the_others_bitwise_alone(case):
+    solver = case[1]()
+    bodies, states = _batch_of_bodies()
+    body = jax.tree.map(lambda *leaves: jnp.stack(leaves), *bodies)
+    poisoned = spinax.State(states.q, states.omega.at[1, 0].set(jnp.nan))
+    dt, steps = jnp.asarray(0.02), jnp.asarray(20)
+    clean, bad = run(solver, body, states, dt, steps), run(solver, body, poisoned, dt, steps)
+    assert bool(jnp.all(jnp.isnan(bad.omega[1])))
+    for k in (0, 2):
+        np.testing.assert_array_equal(bad.q[k], clean.q[k])
+        np.testing.assert_array_equal(bad.omega[k], clean.omega[k])
+
+
+@pytest.mark.parametrize("case", CASES, ids=IDS)
+def test_gradients_finite_from_the_identity_at_rest_with_equal_moments(case):
+    solver = case[1]()
+
+    @jax.jit
+    def final(moments, omega0):
+        body = spinax.RigidBody(spinax.PrincipalMoments(moments), spinax.NoTorque())
+        y = _steps(
+            solver, body, spinax.State(quaternion.identity(), omega0), jnp.asarray(0.1), 3
+        )
+        return jnp.sum(y.q * jnp.array([0.1, 0.2, 0.3, 0.4])) + jnp.sum(y.omega)
+
+    grads = jax.grad(final, argnums=(0, 1))(jnp.full(3, 2.0), jnp.zeros(3))
+    for g in grads:
+        assert bool(jnp.all(jnp.isfinite(g))), f"{case[0]}: {grads}"

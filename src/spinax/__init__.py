@@ -16,6 +16,7 @@ from .dynamics import vector_field as vector_field
 from .models import AbstractInertia as AbstractInertia
 from .models import AbstractTorque as AbstractTorque
 from .models import BodyTorque as BodyTorque
+from .models import ComponentState as ComponentState
 from .models import Damping as Damping
 from .models import GlobalTorque as GlobalTorque
 from .models import Gravity as Gravity
