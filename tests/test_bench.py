@@ -35,20 +35,35 @@ def one_solver(monkeypatch):
     monkeypatch.setattr(_work_precision, "adaptive", lambda quick: {})
 
 
-def test_throughput_tiny(tmp_path):
-    peers = {_throughput.FAST, _throughput.DIFFRAX, _throughput.NUMPY}
-    (path,) = _throughput.run(tmp_path, quick=True, sizes=(4,), peers=peers, extras=False)
+def test_throughput_tiny(tmp_path, monkeypatch):
+    solvers = {"Renormalise(RK4)", "NoSquish"}
+    peers = {_throughput.RK4, _throughput.NO_SQUISH, _throughput.BASELINE, _throughput.NUMPY}
+    everything = _throughput.fixed_step_solvers()
+    chosen = {name: everything[name] for name in solvers}
+    monkeypatch.setattr(_throughput, "fixed_step_solvers", lambda: chosen)
+    (path,) = _throughput.run(
+        tmp_path, quick=True, solver_sizes=(4,), peer_sizes=(4,), peers=peers, extras=False
+    )
     text = path.read_text()
-    rows = _table(text, "# Throughput")
-    assert rows[0][:6] == ["implementation", "method", "dtype", "N", "steps", "particle-steps/s"]
-    body = rows[1:]
-    assert {r[0] for r in body} == peers
-    for r in body:
-        assert math.isfinite(float(r[5])) and float(r[5]) > 0, r
-    ratios = _table(text, "## Ratios")
-    assert ratios[0][:5] == ["method", "dtype", "N", "against", "fast / against"]
-    assert all(float(r[4]) > 0 for r in ratios[1:] if r[1] == "float64" and r[0] == "rk4")
+    rows = _table(text, "## Solvers")
+    assert rows[0] == ["solver", "how", "N", "particle-steps/s", "/ plain diffrax RK4"]
+    assert {(r[0], r[1]) for r in rows[1:]} == {
+        (name, how) for name in solvers for how in ("spinax.integrate", "inside the caller's jit")
+    }
+    assert all(float(r[3]) > 0 and float(r[4]) > 0 for r in rows[1:])
+    peer_rows = _table(text, "## Peers")[1:]
+    assert {r[0] for r in peer_rows} == peers
+    ratios = _table(text, "## Ratios to the peers")[1:]
+    assert {r[3] for r in ratios} == {_throughput.BASELINE, _throughput.NUMPY}
+    assert all(float(r[4]) > 0 for r in ratios)
     assert "## Machine" in text
+
+
+def test_every_solver_is_in_the_throughput_run():
+    names = set(_throughput.fixed_step_solvers())
+    for name in ("NoSquish", "Spiral", "ExactFreeSplitting", "Renormalise(RK4)"):
+        assert name in names
+    assert not {"RK4", "Renormalise", "AbstractSplitting"} & names
 
 
 def test_work_precision_tiny(tmp_path, one_solver):
@@ -110,12 +125,6 @@ def test_main_rejects_unknown_benchmark(capsys):
     with pytest.raises(SystemExit):
         main(["speed", "--out", "x"])
     assert "invalid choice" in capsys.readouterr().err
-
-
-def test_fast_path_default_dtype_is_kept():
-    # the throughput scene's state goes through the fast path in the dtype asked for
-    body, state = _throughput._state(2, jnp.float32)
-    assert state.q.dtype == jnp.float32 and body.inertia.moments.dtype == jnp.float32
 
 
 def test_compile_and_backprop_memory_reports_tiny():

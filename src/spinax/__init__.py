@@ -10,7 +10,6 @@ from . import quaternion as quaternion
 from . import solvers as solvers
 from . import special as special
 from ._integrate import integrate as integrate
-from .solvers import Renormalise as Renormalise
 from .dynamics import RigidBodyTerm as RigidBodyTerm
 from .dynamics import vector_field as vector_field
 from .models import AbstractInertia as AbstractInertia
@@ -31,5 +30,6 @@ from .models import SymmetricTop as SymmetricTop
 from .models import TorqueFunction as TorqueFunction
 from .models import TorqueSum as TorqueSum
 from .models import euler_equations as euler_equations
+from .solvers import Renormalise as Renormalise
 
 __version__ = "0.1.0"

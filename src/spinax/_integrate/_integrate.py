@@ -11,9 +11,9 @@ import jax.tree_util as jtu
 import optimistix as optx
 from jaxtyping import ArrayLike, Real
 
-from ..solvers import Renormalise
 from ..dynamics import imex_terms
 from ..models import RigidBody, State
+from ..solvers import Renormalise
 from ._exact_path import exact_method, exact_solution
 from ._norms import PerBodyRMSNorm
 from ._representations import (

@@ -9,9 +9,8 @@ import jax.numpy as jnp
 
 from .. import scenes
 from .._integrate import integrate
-from ..solvers import Renormalise
 from ..models import PrincipalMoments, RigidBody, State
-from ..solvers import RK4
+from ..solvers import RK4, Renormalise
 from ._report import markdown_table
 from ._timing import xla_bytes
 

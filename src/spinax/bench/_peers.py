@@ -12,19 +12,21 @@ import numpy as np
 MOMENTS = (1.0, 2.0, 3.0)
 
 
-def _rhs7(y, moments, xp):
-    """``(q̇, ω̇)`` of free bodies on a ``(..., 7)`` state (any array module ``xp``)."""
+def _rhs7(y, moments, xp, torque=(0.0, 0.0, 0.0)):
+    """``(q̇, ω̇)`` on a ``(..., 7)`` state (any array module ``xp``) under a constant body
+    torque (default none)."""
     q0, q1, q2, q3, w1, w2, w3 = (y[..., i] for i in range(7))
     i1, i2, i3 = moments
+    t1, t2, t3 = torque
     return xp.stack(
         [
             0.5 * (-q1 * w1 - q2 * w2 - q3 * w3),
             0.5 * (q0 * w1 + q2 * w3 - q3 * w2),
             0.5 * (q0 * w2 + q3 * w1 - q1 * w3),
             0.5 * (q0 * w3 + q1 * w2 - q2 * w1),
-            (i2 - i3) * w2 * w3 / i1,
-            (i3 - i1) * w3 * w1 / i2,
-            (i1 - i2) * w1 * w2 / i3,
+            ((i2 - i3) * w2 * w3 + t1) / i1,
+            ((i3 - i1) * w3 * w1 + t2) / i2,
+            ((i1 - i2) * w1 * w2 + t3) / i3,
         ],
         axis=-1,
     )
@@ -67,16 +69,28 @@ def make_scipy(q0, w0, dt, steps) -> Callable:
     return run
 
 
-def _diffrax_rk4(y0, dt, steps):
+def _diffrax_rk4(y0, dt, steps, torque=(0.0, 0.0, 0.0)):
     import diffrax as dfx
     import jax.numpy as jnp
 
-    from ..solvers import RK4
+    class TableauRK4(dfx.AbstractERK):
+        """Kutta's RK4 through diffrax's Butcher-tableau machinery (what plain diffrax runs)."""
 
-    term = dfx.ODETerm(lambda t, y, args: _rhs7(y, MOMENTS, jnp))
+        tableau = dfx.ButcherTableau(
+            c=np.array([1 / 2, 1 / 2, 1]),
+            b_sol=np.array([1 / 6, 1 / 3, 1 / 3, 1 / 6]),
+            b_error=np.array([1 / 6, 1 / 3 - 1, 1 / 3, 1 / 6]),
+            a_lower=(np.array([1 / 2]), np.array([0, 1 / 2]), np.array([0, 0, 1])),
+        )
+        interpolation_cls = dfx.ThirdOrderHermitePolynomialInterpolation.from_k
+
+        def order(self, terms):
+            return 4
+
+    term = dfx.ODETerm(lambda t, y, args: _rhs7(y, MOMENTS, jnp, torque))
     return dfx.diffeqsolve(
         term,
-        RK4(),
+        TableauRK4(),
         0.0,
         dt * steps,
         dt,
@@ -87,15 +101,15 @@ def _diffrax_rk4(y0, dt, steps):
     ).ys
 
 
-def make_diffrax_batched(q0, w0, dt, steps) -> Callable:
-    """One ``diffeqsolve`` of diffrax's RK4 tableau machinery (``spinax.solvers.RK4``, a
-    ``diffrax.AbstractERK``) on one ``(N, 7)`` state, ``ConstantStepSize``, ``SaveAt(t1=True)``.
-    No renormalisation (plain diffrax): slightly less work than the fast path does."""
+def make_diffrax_batched(q0, w0, dt, steps, torque=(0.0, 0.0, 0.0)) -> Callable:
+    """One ``diffeqsolve`` of diffrax's RK4 tableau machinery (a ``diffrax.AbstractERK``) on one
+    ``(N, 7)`` state, ``ConstantStepSize``, ``SaveAt(t1=True)``, under a constant body torque.
+    No renormalisation (plain diffrax): slightly less work than renormalised RK4 does."""
     import jax
     import jax.numpy as jnp
 
     y0 = jnp.asarray(np.concatenate([q0, w0], axis=-1))
-    run = jax.jit(lambda y: _diffrax_rk4(y, dt, steps))
+    run = jax.jit(lambda y: _diffrax_rk4(y, dt, steps, torque))
     return lambda: run(y0)
 
 

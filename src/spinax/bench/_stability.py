@@ -16,10 +16,9 @@ import numpy as np
 
 from .. import scenes
 from .._integrate import integrate
-from ..solvers import Renormalise
 from ..analysis import kinetic_energy, orientation_error, quaternion_norm_error
 from ..models import PrincipalMoments, ProportionalDamping, RigidBody, State
-from ..solvers import RK4
+from ..solvers import RK4, Renormalise
 from ._report import markdown_table, progress, pyplot, save_figure, write_text
 from ._solvers import fixed_step
 

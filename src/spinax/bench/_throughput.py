@@ -1,34 +1,42 @@
-"""Throughput: particle-steps per second of spinax and its peers, side by side in one run.
+"""Throughput: particle-steps per second of every spinax solver and of its peers, in one run.
 
-Scene: ``spinax.scenes.free_asymmetric(N)`` (I = (1, 2, 3), random q0, ω ∈ [−2π, 2π]³),
-fixed step dt = 1e-3. Particle-steps/s = N × steps / steady wall time (median of 3, compile
-excluded and reported apart). Memory: XLA's buffer assignment for JAX runs, tracemalloc's peak
-for numpy/scipy/numba.
+Particle-steps/s = N × steps / steady wall time (median of 3 calls, compile excluded and
+reported apart), fixed step dt = 1e-3, float64 unless a row says otherwise.
+
+* **Solvers**: N bodies with I = (1, 2, 3) each, random q0, ω0 ∈ [−2π, 2π]³, under a constant
+  body torque T^B = (0.5, −0.2, 0.3); every fixed-step spinax solver through plain
+  `spinax.integrate`, and inside the caller's own `jax.jit` with no compiler options, as a
+  ratio to one batched plain-diffrax RK4 `diffeqsolve` (diffrax's Butcher-tableau machinery on
+  one (N, 7) array, same torque) measured in the same run.
+* **Peers**: the torque-free scene (`spinax.scenes.free_asymmetric`): renormalised RK4 and
+  NO_SQUISH through `spinax.integrate` against the numba blocked loops (the hardware anchor),
+  numpy, `vmap` over `diffeqsolve`, jax-md and scipy.
 """
 
 import platform
 import subprocess
+from collections.abc import Callable
 from pathlib import Path
 
+import diffrax as dfx
 import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .. import scenes
+from .. import scenes, solvers
 from .._integrate import integrate
-from ..solvers import Renormalise
-from ..fast import integrate_fixed
-from ..models import PrincipalMoments, RigidBody, State
-from ..solvers import RK4, NoSquish
+from ..models import BodyTorque, RigidBody, State
 from . import _peers
-from ._report import markdown_table, progress, write_text
-from ._timing import timed, traced_bytes, xla_bytes
+from ._report import markdown_table, write_text
+from ._timing import timed
 
 DT = 1e-3
-SIZES = (1, 1_000, 10_000, 100_000)
-FAST = "spinax.fast.integrate_fixed"
-GENERAL = "spinax.integrate (diffeqsolve, batched State)"
-DIFFRAX = "diffrax RK4 tableau, one batched (N, 7) state"
+TORQUE = (0.5, -0.2, 0.3)
+SOLVER_SIZES = (10_000,)
+PEER_SIZES = (1_000, 10_000, 100_000)
+BASELINE = "diffrax RK4 tableau, one batched (N, 7) state"
+RK4 = "spinax.integrate(Renormalise(RK4()))"
+NO_SQUISH = "spinax.integrate(NoSquish())"
 VMAP = "diffrax RK4 tableau, vmap over diffeqsolve"
 NUMPY = "numpy vectorised RK4"
 SCIPY = "scipy solve_ivp DOP853 1e-8, loop over bodies"
@@ -36,147 +44,140 @@ NUMBA = "numba, blocked, fastmath, 2 threads"
 JAX_MD = "jax-md rigid-body NVE (velocity Verlet + NO_SQUISH)"
 
 
-def _steps(n: int, budget: float) -> int:
-    return int(max(10, min(20_000, budget // n)))
+def fixed_step_solvers() -> dict[str, Callable[[], dfx.AbstractSolver]]:
+    """A factory for every solver ``spinax.solvers`` exports, by name (RK4 renormalised, as it
+    is used)."""
+    out = {}
+    for name in sorted(dir(solvers)):
+        cls = getattr(solvers, name)
+        if not (isinstance(cls, type) and issubclass(cls, dfx.AbstractSolver)):
+            continue
+        if name.startswith("Abstract") or name == "Renormalise":
+            continue
+        if name == "RK4":
+            out["Renormalise(RK4)"] = lambda: solvers.Renormalise(solvers.RK4())
+        else:
+            out[name] = cls
+    return out
 
 
-def _state(n: int, dtype) -> tuple[RigidBody, State]:
+def _torqued_scene(n: int) -> tuple[RigidBody, State]:
     scene = scenes.free_asymmetric(n)
-    state = State(scene.state0.q.astype(dtype), scene.state0.omega.astype(dtype))
-    body = RigidBody(PrincipalMoments(jnp.asarray(_peers.MOMENTS, dtype)))
-    return body, state
+    torque = BodyTorque(jnp.broadcast_to(jnp.asarray(TORQUE), (n, 3)))
+    return RigidBody(scene.body.inertia, torque), scene.state0
 
 
-def _spinax_runs(method: str, n: int, dtype, steps: int):
-    body, state = _state(n, dtype)
-    solver = Renormalise(RK4()) if method == "rk4" else NoSquish()
-    t1 = DT * steps
-
-    def fast():
-        return integrate_fixed(body, state, 0.0, t1, DT, method=method)[1]
-
-    def general():
-        return integrate(body, state, 0.0, t1, DT, solver=solver, max_steps=steps, fast=False).ys
-
-    memory = {
-        FAST: lambda: xla_bytes(
-            lambda s: integrate_fixed(body, s, 0.0, t1, DT, method=method)[1], state
-        ),
-        GENERAL: lambda: xla_bytes(
-            lambda s: (
-                integrate(body, s, 0.0, t1, DT, solver=solver, max_steps=steps, fast=False).ys
-            ),
-            state,
-        ),
-    }
-    return {FAST: fast, GENERAL: general}, memory
+def _report(rows: list, row: tuple) -> None:
+    """Keep ``row`` and print it at once (a long run shows its progress row by row)."""
+    rows.append(row)
+    name, where, n, rate = row[:4]
+    print(f"  {name:38s} {where:24s} N={n:<7d} {rate / 1e6:8.2f} M/s", flush=True)
 
 
-def measure(
-    sizes=SIZES,
-    budget: float = 2e6,
-    dtypes=(jnp.float64, jnp.float32),
-    general_max: int = 100_000,
-    peers=None,
-):
-    """Rows ``(implementation, method, dtype, N, steps, rate, compile_s, memory_bytes, note)``.
+def _time(fn) -> tuple[float, float]:
+    timing, _ = timed(fn)
+    return timing.run, timing.compile
 
-    ``peers``: names of the implementations to run (default all that are available).
-    """
+
+def solver_rows(sizes=SOLVER_SIZES, steps: int = 200, names=None) -> list[tuple]:
+    """Rows ``(solver, how, N, rate, compile_s)``: the baseline, then each solver run by
+    ``integrate`` itself and inside a caller's ``jax.jit`` (no compiler options)."""
     rows = []
-    cases = [(n, d, m) for n in sizes for d in dtypes for m in ("rk4", "no_squish")]
-    for n, dtype, method in progress(cases, "throughput"):
-        steps = _steps(n, budget)
-        dname = jnp.dtype(dtype).name
-        runs, memory = _spinax_runs(method, n, dtype, steps)
-        if n > general_max or dtype != jnp.float64:
-            runs.pop(GENERAL)
-        scene = scenes.free_asymmetric(n)
-        q0 = np.asarray(scene.state0.q, dtype=dname)
-        w0 = np.asarray(scene.state0.omega, dtype=dname)
-        if method == "rk4":
-            runs[DIFFRAX] = _peers.make_diffrax_batched(q0, w0, DT, steps)
-            memory[DIFFRAX] = lambda q0=q0, w0=w0, steps=steps: xla_bytes(
-                lambda y: _peers._diffrax_rk4(y, DT, steps), jnp.concatenate([q0, w0], -1)
-            )
-            if dtype == jnp.float64 and n <= general_max:
-                runs[VMAP] = _peers.make_diffrax_vmap(q0, w0, DT, steps)
-                runs[NUMPY] = _peers.make_numpy_rk4(q0, w0, DT, steps)
-                memory[NUMPY] = lambda run=runs[NUMPY]: traced_bytes(run)
-            if dtype == jnp.float64 and n == sizes[0]:
-                bodies = min(8, int(sizes[-1]))
-                small = scenes.free_asymmetric(bodies)
-                runs[SCIPY] = _peers.make_scipy(
-                    np.asarray(small.state0.q),
-                    np.asarray(small.state0.omega),
-                    DT,
-                    _steps(1, budget),
-                )
-        wanted = lambda name: peers is None or name in peers
-        if method == "no_squish" and dtype == jnp.float64 and wanted(JAX_MD):
-            made = _jax_md(q0, w0, steps)
-            if made is not None:
-                runs[JAX_MD] = made
-        if dtype == jnp.float64 and wanted(NUMBA):
-            numba = _numba(method, q0, w0, steps)
-            if numba is not None:
-                runs[NUMBA] = numba
-                memory[NUMBA] = lambda run=numba: traced_bytes(run)
-        for name, run in runs.items():
-            if peers is not None and name not in peers:
-                continue
-            count, count_steps, note = n, steps, ""
-            if name == SCIPY:
-                count, count_steps = min(8, int(sizes[-1])), _steps(1, budget)
-                note = f"{count} bodies, adaptive; per equivalent dt = {DT} step"
-            try:
-                timing, _ = timed(run)
-            except Exception as error:  # a failing peer is reported, not fatal
-                rows.append(
-                    (
-                        name,
-                        method,
-                        dname,
-                        count,
-                        count_steps,
-                        float("nan"),
-                        float("nan"),
-                        None,
-                        f"failed: {error}"[:120],
-                    )
-                )
-                continue
-            size = memory.get(name, lambda: None)()
-            rate = count * count_steps / timing.run
-            rows.append((name, method, dname, count, count_steps, rate, timing.compile, size, note))
+    for n in sizes:
+        body, state = _torqued_scene(n)
+        q0, w0 = np.asarray(state.q), np.asarray(state.omega)
+        baseline = _peers.make_diffrax_batched(q0, w0, DT, steps, TORQUE)
+        wall, compile_s = _time(baseline)
+        _report(rows, (BASELINE, "jax.jit", n, n * steps / wall, compile_s))
+        for name, make in fixed_step_solvers().items():
+            if names is None or name in names:
+                _solver_rows(rows, name, make(), body, state, steps)
     return rows
 
 
-def _jax_md(q0, w0, steps):
+def _solver_rows(rows, name, solver, body, state, steps) -> None:
+    def run(body, state):
+        return integrate(body, state, 0.0, DT * steps, DT, solver=solver).ys
+
+    n = state.batch_shape[0]
+    for how, fn in (("spinax.integrate", run), ("inside the caller's jit", jax.jit(run))):
+        wall, compile_s = _time(lambda fn=fn: fn(body, state))
+        _report(rows, (name, how, n, n * steps / wall, compile_s))
+
+
+def solver_ratios(rows) -> list[tuple]:
+    """``(solver, how, N, rate, rate / baseline)``."""
+    base = {r[2]: r[3] for r in rows if r[0] == BASELINE}
+    return [(*r[:4], r[3] / base[r[2]]) for r in rows if r[0] != BASELINE]
+
+
+def peer_rows(sizes=PEER_SIZES, budget: float = 2e6, peers=None) -> list[tuple]:
+    """Rows ``(implementation, method, N, rate, compile_s)`` on the torque-free scene."""
+    rows = []
+    wanted = lambda name: peers is None or name in peers
+    for n in sizes:
+        steps = int(max(10, min(20_000, budget // n)))
+        for (name, method), run in _peer_runs(n, steps, wanted).items():
+            if wanted(name):
+                wall, compile_s = _time(run)
+                _report(rows, (name, method, n, n * steps / wall, compile_s))
+        if wanted(SCIPY) and n == sizes[0]:
+            bodies, steps = 8, 200
+            small = scenes.free_asymmetric(bodies)
+            run = _peers.make_scipy(
+                np.asarray(small.state0.q), np.asarray(small.state0.omega), DT, steps
+            )
+            wall, compile_s = _time(run)
+            _report(rows, (SCIPY, "dop853", bodies, bodies * steps / wall, compile_s))
+    return rows
+
+
+def _peer_runs(n: int, steps: int, wanted) -> dict:
+    """``{(implementation, method): run}`` on ``n`` free bodies over ``steps`` steps."""
+    scene = scenes.free_asymmetric(n)
+    body, state = scene.body, scene.state0
+    q0, w0 = np.asarray(state.q), np.asarray(state.omega)
+
+    def spinax_run(solver):
+        return lambda: integrate(body, state, 0.0, DT * steps, DT, solver=solver).ys
+
+    runs = {
+        (RK4, "rk4"): spinax_run(solvers.Renormalise(solvers.RK4())),
+        (NO_SQUISH, "no_squish"): spinax_run(solvers.NoSquish()),
+        (BASELINE, "rk4"): _peers.make_diffrax_batched(q0, w0, DT, steps),
+    }
+    if n <= 10_000:
+        runs[(VMAP, "rk4")] = _peers.make_diffrax_vmap(q0, w0, DT, steps)
+        runs[(NUMPY, "rk4")] = _peers.make_numpy_rk4(q0, w0, DT, steps)
+    if wanted(NUMBA):
+        for method in ("rk4", "no_squish"):
+            numba = _optional(lambda m=method: _peers.make_numba(m, q0, w0, DT, steps))
+            if numba is not None:
+                runs[(NUMBA, method)] = numba
+    if wanted(JAX_MD):
+        made = _optional(lambda: _peers.make_jax_md(q0, w0, DT, steps))
+        if made is not None:
+            runs[(JAX_MD, "no_squish")] = made
+    return runs
+
+
+def _optional(make):
+    """``make()``, or None when the peer is not installed or its API moved."""
     try:
-        return _peers.make_jax_md(q0, w0, DT, steps)
-    except Exception:  # jax-md's API moves; report it as unavailable
+        return make()
+    except Exception:
         return None
 
 
-def _numba(method, q0, w0, steps):
-    try:
-        return _peers.make_numba(method, q0, w0, DT, steps)
-    except ImportError:
-        return None
-
-
-def ratios(rows) -> list[tuple]:
-    """``(method, dtype, N, fast/diffrax, fast/numba)`` for every size measured."""
-    rate = {(r[0], r[1], r[2], r[3]): r[5] for r in rows}
+def peer_ratios(rows) -> list[tuple]:
+    """``(method, N, spinax rate, peer, spinax / peer)`` for each peer measured."""
+    rate = {(r[0], r[1], r[2]): r[3] for r in rows}
     out = []
-    for (name, method, dtype, n), value in rate.items():
-        if name != FAST:
+    for (name, method, n), value in rate.items():
+        ours = rate.get((RK4 if method == "rk4" else NO_SQUISH, method, n))
+        if ours is None or name in (RK4, NO_SQUISH):
             continue
-        peer = DIFFRAX if method == "rk4" else GENERAL
-        against = rate.get((peer, method, dtype, n), float("nan"))
-        numba = rate.get((NUMBA, method, dtype, n), float("nan"))
-        out.append((method, dtype, n, peer, value / against, value / numba))
+        out.append((method, n, ours, name, ours / value))
     return out
 
 
@@ -195,53 +196,56 @@ def machine() -> str:
     return lines + f"\njax {jax.__version__}, backend {jax.default_backend()}"
 
 
-def run(out: Path, quick: bool, sizes=None, peers=None, extras: bool = True) -> list[Path]:
-    """Measure and write ``throughput.md`` (tables, ratios, machine) to ``out``.
+def run(
+    out: Path, quick: bool, solver_sizes=None, peer_sizes=None, peers=None, extras: bool = True
+) -> list[Path]:
+    """Measure and write ``throughput.md`` (tables, ratios, machine) to ``out``, printing each
+    row as it is measured.
 
     ``extras``: also the compile-time and backpropagation-memory reports.
     """
     from ._compile_memory import backprop_report, compile_report
 
-    sizes = sizes or ((1, 100, 1000) if quick else SIZES)
-    rows = measure(sizes=sizes, budget=2e4 if quick else 2e6, peers=peers)
-    header = (
-        "implementation",
-        "method",
-        "dtype",
-        "N",
-        "steps",
-        "particle-steps/s",
-        "compile (s)",
-        "memory (MB)",
-        "note",
+    print("solvers (constant body torque):", flush=True)
+    solver_table = solver_rows(
+        solver_sizes or ((100,) if quick else SOLVER_SIZES), steps=20 if quick else 200
     )
-    table = markdown_table(
-        header,
-        [
-            (*r[:5], float(r[5]), float(r[6]), "" if r[7] is None else float(r[7] / 1e6), r[8])
-            for r in rows
-        ],
+    print("peers (torque-free):", flush=True)
+    peer_table = peer_rows(
+        peer_sizes or ((100,) if quick else PEER_SIZES), budget=2e4 if quick else 2e6, peers=peers
     )
-    ratio_table = markdown_table(
-        ("method", "dtype", "N", "against", "fast / against", "fast / numba"),
-        [(m, d, n, p, float(a), float(b)) for m, d, n, p, a, b in ratios(rows)],
-    )
-    for m, d, n, _, a, b in ratios(rows):
-        peer = "diffrax" if m == "rk4" else "general"
-        print(f"{m:9s} {d:7s} N={n:<7d} fast/{peer} = {a:6.2f}x   fast/numba = {b:5.2f}x")
+    ratios = solver_ratios(solver_table)
+    for name, how, n, _, ratio in ratios:
+        print(f"{name:28s} {how:24s} N={n:<7d} / plain diffrax RK4 = {ratio:6.2f}x")
+    for method, n, _, peer, ratio in peer_ratios(peer_table):
+        print(f"{method:9s} N={n:<7d} spinax / {peer} = {ratio:6.2f}x")
     extras = (
         compile_report(bodies=100 if quick else 10_000)
         + backprop_report(steps=(100, 1000) if quick else (10_000, 100_000))
         if extras
         else ""
     )
+    header = ("implementation", "how", "N", "particle-steps/s", "compile (s)")
     text = (
         "# Throughput\n\n"
         + __doc__.split("\n\n", 1)[1]
-        + "\n"
-        + table
-        + "\n## Ratios\n\n"
-        + ratio_table
+        + "\n## Solvers\n\n"
+        + markdown_table(
+            ("solver", "how", "N", "particle-steps/s", "/ plain diffrax RK4"),
+            [(a, b, c, float(d), float(e)) for a, b, c, d, e in ratios],
+        )
+        + "\nBaseline and compile times:\n\n"
+        + markdown_table(header, [(*r[:3], float(r[3]), float(r[4])) for r in solver_table])
+        + "\n## Peers\n\n"
+        + markdown_table(
+            ("implementation", "method", "N", "particle-steps/s", "compile (s)"),
+            [(*r[:3], float(r[3]), float(r[4])) for r in peer_table],
+        )
+        + "\n## Ratios to the peers\n\n"
+        + markdown_table(
+            ("method", "N", "spinax (particle-steps/s)", "peer", "spinax / peer"),
+            [(m, n, float(a), p, float(b)) for m, n, a, p, b in peer_ratios(peer_table)],
+        )
         + "\n"
         + extras
         + "\n## Machine\n\n```\n"

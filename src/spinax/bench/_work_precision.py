@@ -3,7 +3,9 @@
 Error at t1: the geodesic angle of q (``spinax.analysis.orientation_error``) and the relative ω
 error, the worst body. Cost: wall time per body-step (steady, compile excluded; adaptive runs
 count their steps) and torque evaluations per body. Fixed steps over a range of dt; adaptive
-diffrax pairs over a range of tolerances.
+diffrax pairs over a range of tolerances. Each scene is timed as a batch of identical copies
+(``COPIES`` bodies in all, so that the time measures arithmetic, not per-call dispatch); the
+copies share one error.
 """
 
 import math
@@ -31,12 +33,34 @@ HEADER = (
 )
 
 
+COPIES = 4096
+
+
+def copies(scene, total: int):
+    """The scene's body and initial state with its batch repeated to about ``total`` bodies.
+
+    Every array leaf that carries the scene's batch axes (all of them for a one-body scene) is
+    flattened to one leading axis and repeated; shared parameters stay shared. The scene's own
+    bodies come first.
+    """
+    batch = scene.state0.batch_shape
+    n = math.prod(batch)
+
+    def tiled(x):
+        if not (isinstance(x, jax.Array) and x.shape[: len(batch)] == batch):
+            return x
+        return jnp.concatenate([x.reshape(n, *x.shape[len(batch) :])] * max(1, total // n))
+
+    return jax.tree.map(tiled, scene.body), jax.tree.map(tiled, scene.state0)
+
+
 def scene_rows(name: str, quick: bool) -> list[tuple]:
     """Rows of ``HEADER`` (plus the mode) for one scene."""
     scene = scenes.scene(name)
     t0, t1 = scene.span
     reference = scene.reference(t1)
-    bodies = math.prod(scene.state0.batch_shape) or 1
+    body, state0 = copies(scene, 64 if quick else COPIES)
+    bodies, own = math.prod(state0.batch_shape), scene.state0.batch_shape
     step_counts = (32, 128) if quick else tuple(16 * 2**k for k in range(6))
     tolerances = (1e-5, 1e-8) if quick else (1e-4, 1e-7, 1e-10, 1e-12)
     rows = []
@@ -48,25 +72,25 @@ def scene_rows(name: str, quick: bool) -> list[tuple]:
             rows.append((label, knob, 0, float("nan"), float("nan"), float("nan"), 0, mode))
             print(f"  {name}: {label} failed: {str(error)[:100]}")
             return
-        ys = jax.tree.map(lambda x: x[-1], sol.ys)
+        # the scene's own bodies (the copies repeat them)
+        ys = jax.tree.map(lambda x: x[-1, : math.prod(own)].reshape(*own, x.shape[-1]), sol.ys)
         steps = int(sol.stats["num_steps"])
         angle = float(jnp.max(orientation_error(ys.q, reference.q)))
         omega = float(jnp.max(relative_omega_error(ys.omega, reference.omega)))
+
         cost = timing.run / (bodies * max(steps, 1)) * 1e6
         rows.append((label, knob, steps, angle, omega, cost, steps * per_step, mode))
 
     for label, solver in progress(list(fixed_step(quick).items()), name):
         for steps in step_counts:
             dt = (t1 - t0) / steps
-            solve = lambda solver=solver, dt=dt, steps=steps: integrate(
-                scene.body, scene.state0, t0, t1, dt, solver=solver, max_steps=steps + 1, fast=False
-            )
+            solve = lambda solver=solver, dt=dt: integrate(body, state0, t0, t1, dt, solver=solver)
             record(label, "fixed", dt, solve, torques_per_step(solver))
     for label, solver in adaptive(quick).items():
         for tol in tolerances:
             controller = dfx.PIDController(rtol=tol, atol=tol)
             solve = lambda solver=solver, controller=controller: integrate(
-                scene.body, scene.state0, t0, t1, solver=solver,
+                body, state0, t0, t1, solver=solver,
                 stepsize_controller=controller, max_steps=100_000,
             )  # fmt: skip
             record(label, "adaptive", tol, solve, torques_per_step(solver))

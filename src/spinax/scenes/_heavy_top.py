@@ -5,9 +5,9 @@ import jax
 import jax.numpy as jnp
 
 from .. import quaternion
-from ..solvers import Renormalise
 from ..dynamics import RigidBodyTerm
 from ..models import Gravity, RigidBody, State, SymmetricTop
+from ..solvers import Renormalise
 from ._scene import Scene
 
 
