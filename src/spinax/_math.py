@@ -9,6 +9,8 @@ import numpy as np
 from jax import lax
 from jaxtyping import Array, ArrayLike, Float
 
+from . import _components
+
 
 def safe_norm(x: Float[ArrayLike, "*batch n"]) -> Float[Array, "*batch"]:
     """Euclidean norm over the last axis whose gradient is 0 (not NaN) at x = 0; NaN stays NaN."""
@@ -18,30 +20,12 @@ def safe_norm(x: Float[ArrayLike, "*batch n"]) -> Float[Array, "*batch"]:
     return jnp.where(nonzero, jnp.sqrt(jnp.where(nonzero, sq, 1)), 0)
 
 
-def sinc_half(theta_sq: Float[ArrayLike, "*batch"]) -> Float[Array, "*batch"]:
-    """sin(θ/2)/θ as a function of θ², with its Taylor series near 0.
-
-    ½ − θ²/48 + θ⁴/3840 is exact to float64 round-off for θ² < 1e-4 (next term θ⁶/645120).
-    """
-    theta_sq = jnp.asarray(theta_sq)
-    small = theta_sq < 1e-4
-    safe = jnp.where(small, 1, theta_sq)
-    theta = jnp.sqrt(safe)
-    return jnp.where(
-        small,
-        0.5 - theta_sq / 48 + theta_sq**2 / 3840,
-        jnp.sin(theta / 2) / theta,
-    )
-
-
 def cross(
     a: Float[ArrayLike, "*batch 3"], b: Float[ArrayLike, "*batch 3"]
 ) -> Float[Array, "*batch 3"]:
     """Cross product a × b over the last axis, broadcasting leading axes."""
     a, b = jnp.broadcast_arrays(jnp.asarray(a), jnp.asarray(b))
-    a1, a2, a3 = a[..., 0], a[..., 1], a[..., 2]
-    b1, b2, b3 = b[..., 0], b[..., 1], b[..., 2]
-    return jnp.stack([a2 * b3 - a3 * b2, a3 * b1 - a1 * b3, a1 * b2 - a2 * b1], axis=-1)
+    return _components.stack(_components.cross(_components.unstack(a), _components.unstack(b)))
 
 
 def hat(v: Float[ArrayLike, "*batch 3"]) -> Float[Array, "*batch 3 3"]:

@@ -1,6 +1,6 @@
 """Unit quaternions: scalar first, Hamilton product, body → global.
 
-Conventions (DESIGN.md): ``q = (q0, q1, q2, q3) = (cos θ/2, n sin θ/2)``, Hamilton product
+Conventions: ``q = (q0, q1, q2, q3) = (cos θ/2, n sin θ/2)``, Hamilton product
 (``ij = k``), and ``q = q^GB`` takes body components to global ones, ``[0, v^G] = q [0, v^B] q*``.
 ``q`` and ``−q`` are the same rotation; ``canonicalize`` picks one. Every function works on the
 last axis and broadcasts over leading axes; float32 and float64 both work.
@@ -27,7 +27,8 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float, PRNGKeyArray
 
-from ._math import cross, det3, safe_norm, sinc_half, unit_and_norm
+from . import _components
+from ._math import det3, safe_norm, unit_and_norm
 from ._shapes import as_inexact, broadcast_batch, check_last_axis, check_square, reject
 
 _ZERO = "is a zero quaternion"
@@ -44,11 +45,7 @@ def multiply(
     a = check_last_axis(a, 4, "a")
     b = check_last_axis(b, 4, "b")
     a, b = jnp.broadcast_arrays(a, b)
-    a0, av = a[..., :1], a[..., 1:]
-    b0, bv = b[..., :1], b[..., 1:]
-    scalar = a0 * b0 - jnp.sum(av * bv, axis=-1, keepdims=True)
-    vector = a0 * bv + b0 * av + cross(av, bv)
-    return jnp.concatenate([scalar, vector], axis=-1)
+    return _components.stack(_components.multiply(_components.unstack(a), _components.unstack(b)))
 
 
 @jax.jit
@@ -137,9 +134,7 @@ def rotate(
     q = check_last_axis(q, 4, "q")
     v = check_last_axis(v, 3, "v")
     q, v = broadcast_batch((q, 1), (v, 1))
-    q0, u = q[..., :1], q[..., 1:]
-    t = 2 * cross(u, v)
-    return v + q0 * t + cross(u, t)
+    return _components.stack(_components.rotate(_components.unstack(q), _components.unstack(v)))
 
 
 @jax.jit
@@ -200,30 +195,14 @@ def from_rotvec(r: Float[ArrayLike, "*batch 3"]) -> Float[Array, "*batch 4"]:
 
     Finite values and gradients at ``r = 0`` (Taylor branch of ``sin(θ/2)/θ``).
     """
-    r = check_last_axis(r, 3, "r")
-    theta_sq = jnp.sum(r * r, axis=-1, keepdims=True)
-    theta = safe_norm(r)[..., None]
-    return jnp.concatenate([jnp.cos(theta / 2), sinc_half(theta_sq) * r], axis=-1)
+    return _components.stack(_components.exp(_components.unstack(check_last_axis(r, 3, "r"))))
 
 
 @jax.jit
 def _log(q: Array) -> Array:
-    """Logarithm map of a *unit* quaternion: ``θ n`` with ``θ ∈ [0, π]`` (shortest rotation).
-
-    ``θ/|v| = 2 atan2(|v|, w)/|v|`` with ``(w, v) = canonicalize(q)``; for ``|v|² < 1e-5`` the
-    series ``(2/w)(1 − x²/3 + x⁴/5)``, ``x = |v|/w``, is exact to round-off (next term x⁶/7) and
-    keeps the gradient finite at the identity (double ``where``).
-    """
-    q = canonicalize(q)
-    w, v = q[..., :1], q[..., 1:]
-    v_sq = jnp.sum(v * v, axis=-1, keepdims=True)
-    small = v_sq < 1e-5
-    v_norm = jnp.sqrt(jnp.where(small, 1, v_sq))
-    w_small = jnp.where(small, w, 1)
-    x_sq = v_sq / (w_small * w_small)
-    series = (2 / w_small) * (1 - x_sq / 3 + x_sq * x_sq / 5)
-    exact = 2 * jnp.atan2(v_norm, jnp.where(small, 1, w)) / v_norm
-    return jnp.where(small, series, exact) * v
+    """Logarithm map of a *unit* quaternion, ``θ n`` with ``θ ∈ [0, π]``
+    (``spinax._components.log``; at exactly π the sign follows ``canonicalize``)."""
+    return _components.stack(_components.log(_components.unstack(canonicalize(q))))
 
 
 def to_rotvec(q: Float[ArrayLike, "*batch 4"]) -> Float[Array, "*batch 3"]:
@@ -336,9 +315,9 @@ def slerp(
 @jax.jit
 def _slerp(q0: Array, q1: Array, t: Array) -> tuple[Array, Array]:
     u0, u1, zero = _units(q0, q1)
-    r = _log(multiply(conjugate(u0), u1))
-    u0, r, t, zero = broadcast_batch((u0, 1), (r, 1), (t[..., None], 1), (zero, 0))
-    return multiply(u0, from_rotvec(t * r)), zero
+    u0, u1, t, zero = broadcast_batch((u0, 1), (u1, 1), (t[..., None], 1), (zero, 0))
+    c = _components
+    return c.stack(c.slerp(c.unstack(u0), c.unstack(u1), t[..., 0])), zero
 
 
 def angle_between(
@@ -369,5 +348,6 @@ def kinematics(
     """Quaternion rate ``q̇ = ½ q ⊗ [0, ω^B]`` for the body-frame angular velocity ``ω^B``."""
     q = check_last_axis(q, 4, "q")
     omega = check_last_axis(omega, 3, "omega")
-    pure = jnp.concatenate([jnp.zeros_like(omega[..., :1]), omega], axis=-1)
-    return 0.5 * multiply(q, pure)
+    q, omega = broadcast_batch((q, 1), (omega, 1))
+    rate = _components.times_pure(_components.unstack(q), _components.unstack(omega))
+    return _components.stack(_components.scale(0.5, rate))

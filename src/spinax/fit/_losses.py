@@ -21,8 +21,7 @@ import equinox as eqx
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
-from .. import quaternion
-from .._math import safe_norm
+from .. import _components, quaternion
 from .._shapes import check_last_axis
 
 ORIENTATION_LOSSES = ("chordal", "geodesic")
@@ -43,16 +42,6 @@ def _signed_error(q, q_hat):
     return sign * delta
 
 
-def _atan_ratio(n, w):
-    """``atan2(n, w) / n`` for ``n >= 0``, ``w >= 0``, with the series ``(1 − x²/3 + x⁴/5)/w``,
-    ``x = n/w``, below ``n < 1e-4 w`` (next term ``x⁶/7 < 1e-24``): finite gradients at n = 0."""
-    small = n < 1e-4 * w
-    safe_n = jnp.where(small, 1, n)
-    x_sq = (n / jnp.where(small, w, 1)) ** 2
-    series = (1 - x_sq / 3 + x_sq**2 / 5) / jnp.where(small, w, 1)
-    return jnp.where(small, series, jnp.arctan2(safe_n, w) / safe_n)
-
-
 def orientation_residual(
     q: Float[ArrayLike, "*batch 4"],
     q_hat: Float[ArrayLike, "*batch 4"],
@@ -70,10 +59,9 @@ def orientation_residual(
     if kind not in ORIENTATION_LOSSES:
         raise ValueError(f"orientation loss must be one of {ORIENTATION_LOSSES}; got {kind!r}")
     delta = _signed_error(check_last_axis(q, 4, "q"), check_last_axis(q_hat, 4, "q_hat"))
-    w, v = delta[..., :1], delta[..., 1:]
     if kind == "chordal":
-        return 2 * v
-    return 2 * _atan_ratio(safe_norm(v)[..., None], w) * v
+        return 2 * delta[..., 1:]
+    return _components.stack(_components.log(_components.unstack(delta)))
 
 
 def geodesic_angle_squared(
