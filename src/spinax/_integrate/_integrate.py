@@ -74,8 +74,8 @@ def integrate(
     in ``Renormalise`` to re-orthonormalise after each step) or ``"euler:SEQ"`` for any of the 24
     sequences (``θ̇`` from ``spinax.euler.omega_to_rates``; fails by design at gimbal lock).
     Whatever the representation, ``sol.ys`` holds ``State(q, ω)`` (converted when saving, so
-    ``SaveAt(fn=...)`` also receives a ``State``); dense output (``SaveAt(dense=True)``,
-    ``sol.evaluate``) of a non-quaternion run returns its raw ``MatrixState``/``EulerState``.
+    ``SaveAt(fn=...)`` also receives a ``State``), and so does dense output
+    (``SaveAt(dense=True)``, ``sol.evaluate``).
 
     Args:
         body: inertia and torque law (batched parameters have leading axis N).
@@ -224,7 +224,34 @@ def _step(
         throw=throw,
     )
     stats = {**sol.stats, "method": _solver_name(solver)}
-    return eqx.tree_at(lambda s: s.stats, sol, stats)
+    sol = eqx.tree_at(lambda s: s.stats, sol, stats)
+    if sol.interpolation is None:
+        return sol
+    return eqx.tree_at(lambda s: s.interpolation, sol, DecodedInterpolation(sol.interpolation, rep))
+
+
+class DecodedInterpolation(eqx.Module):
+    """diffrax's dense output of a run, decoded from the stepped layout to ``State``.
+
+    Attributes:
+        interpolation: diffrax's ``DenseInterpolation`` of the run.
+        rep: the representation that was stepped.
+    """
+
+    interpolation: dfx.DenseInterpolation
+    rep: AbstractRepresentation
+
+    def evaluate(self, t0, t1=None, left: bool = True) -> State:
+        """``State`` at ``t0`` (or the increment ``State(t1) − State(t0)``)."""
+        value = self.rep.decode(self.interpolation.evaluate(t0, left=left))
+        if t1 is None:
+            return value
+        later = self.rep.decode(self.interpolation.evaluate(t1, left=left))
+        return jax.tree.map(jnp.subtract, later, value)
+
+    def derivative(self, t, left: bool = True):
+        """The stepped layout's derivative (not decoded)."""
+        return self.interpolation.derivative(t, left=left)
 
 
 def _terms(solver: dfx.AbstractSolver, body: RigidBody, rep: AbstractRepresentation):
