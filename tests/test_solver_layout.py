@@ -1,0 +1,80 @@
+"""The solvers' layout: ``ComponentState`` inside ``diffeqsolve``, the body through ``vf``.
+
+``spinax.integrate`` converts a ``State`` once at entry and at saves; a user calling
+``diffrax.diffeqsolve`` directly passes ``RigidBodyTerm(body)`` and a ``ComponentState``.
+"""
+
+import diffrax as dfx
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import spinax
+from spinax import quaternion, solvers
+
+BODY = spinax.RigidBody(
+    spinax.PrincipalMoments(jnp.array([1.0, 2.0, 3.0])),
+    spinax.Gravity(jnp.asarray(1.0), jnp.array([0.1, 0.2, 0.5])),
+)
+STATE0 = spinax.State(
+    quaternion.from_rotvec(jnp.array([[0.3, -0.2, 0.5], [1.0, 0.0, -0.4]])),
+    jnp.array([[0.2, 1.0, 0.3], [-1.0, 0.5, 2.0]]),
+)
+
+
+def test_component_state_round_trip_is_exact():
+    y = spinax.ComponentState.from_state(STATE0)
+    assert len(y.q) == 4 and len(y.omega) == 3 and y.q[0].shape == (2,)
+    back = y.to_state()
+    np.testing.assert_array_equal(back.q, STATE0.q)
+    np.testing.assert_array_equal(back.omega, STATE0.omega)
+
+
+@pytest.mark.parametrize("solver", [solvers.NoSquish(), solvers.Renormalise(solvers.RK4())])
+def test_diffeqsolve_on_components_equals_integrate(solver):
+    sol = dfx.diffeqsolve(
+        spinax.RigidBodyTerm(BODY),
+        solver,
+        0.0,
+        1.0,
+        0.01,
+        spinax.ComponentState.from_state(STATE0),
+        max_steps=200,
+    )
+    ours = spinax.integrate(BODY, STATE0, 0.0, 1.0, 0.01, solver=solver).ys
+    theirs = sol.ys.to_state()
+    # the same steps; XLA may order the arithmetic of the two programs differently
+    np.testing.assert_allclose(theirs.q, ours.q, rtol=0, atol=1e-14)
+    np.testing.assert_allclose(theirs.omega, ours.omega, rtol=0, atol=1e-14)
+
+
+def test_a_spinax_solver_given_a_state_says_what_it_needs():
+    with pytest.raises(ValueError, match="ComponentState"):
+        dfx.diffeqsolve(spinax.RigidBodyTerm(BODY), solvers.NoSquish(), 0.0, 0.1, 0.01, STATE0)
+
+
+def test_a_structure_aware_solver_needs_a_rigid_body_term():
+    term = dfx.ODETerm(lambda t, y, args: y)
+    y0 = spinax.ComponentState.from_state(STATE0)
+    with pytest.raises(ValueError, match="RigidBodyTerm"):
+        dfx.diffeqsolve(term, solvers.NoSquish(), 0.0, 0.1, 0.01, y0)
+
+
+def test_backward_runs_see_physical_time():
+    # A time-dependent torque read through BodyQuery: stepping back from t = 1 must undo the
+    # forward run (to the method's error) only if the torque is evaluated at physical times.
+    drive = spinax.TorqueFunction(
+        lambda t, state, args: jnp.sin(3 * t) * jnp.ones_like(state.omega)
+    )
+    body = spinax.RigidBody(BODY.inertia, drive)
+    solver = solvers.NoSquish()
+    forward = spinax.integrate(body, STATE0, 0.0, 1.0, 1e-3, solver=solver).ys
+    end = spinax.State(forward.q[-1], forward.omega[-1])
+    back = spinax.integrate(body, end, 1.0, 0.0, -1e-3, solver=solver).ys
+    assert float(jnp.max(quaternion.angle_between(back.q[-1], STATE0.q))) < 1e-5
+
+
+def test_fixed_steps_pick_max_steps_from_the_step_count():
+    # 10,000 steps of 1e-4: more than diffrax's default of 4096.
+    sol = spinax.integrate(BODY, STATE0, 0.0, 1.0, 1e-4, solver=solvers.LieEuler())
+    assert int(sol.stats["num_steps"]) == 10_000
