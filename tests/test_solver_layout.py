@@ -5,6 +5,7 @@
 """
 
 import diffrax as dfx
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -78,3 +79,19 @@ def test_fixed_steps_pick_max_steps_from_the_step_count():
     # 10,000 steps of 1e-4: more than diffrax's default of 4096.
     sol = spinax.integrate(BODY, STATE0, 0.0, 1.0, 1e-4, solver=solvers.LieEuler())
     assert int(sol.stats["num_steps"]) == 10_000
+
+
+@pytest.mark.parametrize("solver", [solvers.NoSquish(), solvers.Renormalise(solvers.RK4())])
+def test_gradient_along_q_itself_matches_central_differences(solver):
+    """Off |q| = 1 too (the radial direction): one implementation, one derivative (issue 14,
+    item 8: a second implementation of NoSquish once computed a different radial gradient)."""
+    direction = jnp.array([[0.3, -0.5, 0.2, 0.7], [0.1, 0.4, -0.6, 0.2]])
+
+    def loss(q0):
+        ys = spinax.integrate(BODY, spinax.State(q0, STATE0.omega), 0.0, 0.2, 0.01, solver=solver)
+        return jnp.sum(ys.ys.q[-1] * jnp.array([[0.2, -0.1, 0.4, 0.3]])) + jnp.sum(ys.ys.omega)
+
+    derivative = jnp.sum(jax.grad(loss)(STATE0.q) * direction)
+    eps = 1e-6
+    central = (loss(STATE0.q + eps * direction) - loss(STATE0.q - eps * direction)) / (2 * eps)
+    np.testing.assert_allclose(derivative, central, rtol=1e-6)
