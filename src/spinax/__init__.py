@@ -1,34 +1,66 @@
-"""spinax: batched, accurate, differentiable rigid-body rotation in JAX."""
+"""spinax: batched, accurate, differentiable rigid-body rotation in JAX.
 
-from . import analysis as analysis
-from . import euler as euler
-from . import exact as exact
-from . import fit as fit
-from . import io as io
-from . import matrix as matrix
-from . import quaternion as quaternion
-from . import solvers as solvers
-from . import special as special
-from ._integrate import integrate as integrate
-from ._renormalise import Renormalise as Renormalise
-from .dynamics import RigidBodyTerm as RigidBodyTerm
-from .dynamics import vector_field as vector_field
-from .models import AbstractInertia as AbstractInertia
-from .models import AbstractTorque as AbstractTorque
-from .models import BodyTorque as BodyTorque
-from .models import Damping as Damping
-from .models import GlobalTorque as GlobalTorque
-from .models import Gravity as Gravity
-from .models import InertiaTensor as InertiaTensor
-from .models import NoTorque as NoTorque
-from .models import PrincipalMoments as PrincipalMoments
-from .models import ProportionalDamping as ProportionalDamping
-from .models import RigidBody as RigidBody
-from .models import Sphere as Sphere
-from .models import State as State
-from .models import SymmetricTop as SymmetricTop
-from .models import TorqueFunction as TorqueFunction
-from .models import TorqueSum as TorqueSum
-from .models import euler_equations as euler_equations
+Names are imported on first use (PEP 562), so ``import spinax`` and the ``spinax`` command's
+``--help`` do not load JAX; ``spinax.integrate``, ``from spinax import RigidBody`` and
+``spinax.quaternion`` work as usual.
+"""
+
+import importlib
 
 __version__ = "0.1.0"
+
+_SUBMODULES = (
+    "analysis",
+    "euler",
+    "exact",
+    "fit",
+    "io",
+    "matrix",
+    "quaternion",
+    "solvers",
+    "special",
+)
+_NAMES = {
+    "integrate": "._integrate",
+    "Renormalise": "._renormalise",
+    "RigidBodyTerm": ".dynamics",
+    "vector_field": ".dynamics",
+    **dict.fromkeys(
+        (
+            "AbstractInertia",
+            "AbstractTorque",
+            "BodyTorque",
+            "Damping",
+            "GlobalTorque",
+            "Gravity",
+            "InertiaTensor",
+            "NoTorque",
+            "PrincipalMoments",
+            "ProportionalDamping",
+            "RigidBody",
+            "Sphere",
+            "State",
+            "SymmetricTop",
+            "TorqueFunction",
+            "TorqueSum",
+            "euler_equations",
+        ),
+        ".models",
+    ),
+}
+__all__ = ["__version__", *_SUBMODULES, *_NAMES]
+
+
+def __getattr__(name: str):
+    if name in _SUBMODULES:
+        value = importlib.import_module(f".{name}", __name__)
+    elif name in _NAMES:
+        value = getattr(importlib.import_module(_NAMES[name], __name__), name)
+    else:
+        raise AttributeError(f"module 'spinax' has no attribute {name!r}")
+    globals()[name] = value  # later look-ups skip this function
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})

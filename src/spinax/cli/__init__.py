@@ -17,6 +17,7 @@ commands:
   demo              integrate a batch of tumbling bodies (with the intermediate-axis flip)
                     against the exact solution; write charts and an accuracy table
   simulate SCENE    run a scene file (.toml/.json) or a built-in scene; write NPZ/CSV
+                    (and extended XYZ, VTK)
   lecture           print the lecture's worked examples, computed with spinax
   bench ...         speed and accuracy benchmarks (spinax bench --help)
   fit FILE ...      fit inertia (and a torque) to a trajectory file (spinax fit --help)
@@ -58,7 +59,10 @@ def _parser() -> argparse.ArgumentParser:
         help="run a scene file or a built-in scene",
         description="Integrate a scene and save the trajectory. SCENE is a .toml or .json "
         "file (tables inertia, torque, initial, time, solver, output; see 'spinax simulate "
-        "--example') or the name of a built-in scene ('spinax simulate --list').",
+        "--example') or the name of a built-in scene ('spinax simulate --list'). Outputs a "
+        "scene file names must lie in its directory or the working directory; the options "
+        "below write anywhere. A run past the work limits is refused without --force; a long "
+        "run shows its progress on stderr.",
     )
     simulate.add_argument(
         "scene",
@@ -66,7 +70,19 @@ def _parser() -> argparse.ArgumentParser:
         metavar="SCENE_OR_FILE",
         help="a .toml/.json scene file or a built-in name",
     )
-    simulate.add_argument("--out", help="trajectory file (.npz or .csv); overrides output.path")
+    simulate.add_argument(
+        "--out", metavar="FILE", help="trajectory file (.npz or .csv); overrides output.path"
+    )
+    simulate.add_argument(
+        "--extxyz", metavar="FILE", help="also write extended XYZ for OVITO (.xyz or .extxyz)"
+    )
+    simulate.add_argument(
+        "--vtk", metavar="DIR", help="also write one legacy-VTK file per saved time (ParaView)"
+    )
+    simulate.add_argument(
+        "--force", action="store_true", help="run even past the work and output-size limits"
+    )
+    simulate.add_argument("--quiet", action="store_true", help="no work estimate or progress")
     simulate.add_argument("--list", action="store_true", help="list the built-in scenes")
     simulate.add_argument(
         "--example", action="store_true", help="print an annotated example scene file (TOML)"
@@ -105,7 +121,16 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "simulate":
         from ._simulate import run_simulate
 
-        return run_simulate(args.scene, out=args.out, list_=args.list, example=args.example)
+        return run_simulate(
+            args.scene,
+            out=args.out,
+            extxyz=args.extxyz,
+            vtk=args.vtk,
+            force=args.force,
+            quiet=args.quiet,
+            list_=args.list,
+            example=args.example,
+        )
     from ._lecture import run_lecture
 
     return run_lecture()

@@ -155,9 +155,7 @@ def run_demo(out: str) -> int:
     print(table)
     written = [out_dir / "accuracy.txt", out_dir / "exact.npz"]
     written[0].write_text(table + "\n")
-    save_trajectory(
-        written[1], ts, np.moveaxis(np.asarray(exact.q), 0, 1), np.moveaxis(exact.omega, 0, 1)
-    )
+    save_trajectory(written[1], ts, exact.q, exact.omega)
     try:
         import matplotlib  # noqa: F401
     except ImportError:

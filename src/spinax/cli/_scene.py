@@ -19,8 +19,14 @@ A scene (every table but ``initial`` and ``time`` optional)::
     name = "auto"                      # auto (exact when a closed form exists, else Tsit5),
                                        # a spinax.solvers class or a diffrax solver
     dt = 0.01                          # fixed steps; without dt: adaptive with rtol, atol
+    max_steps = 100000                 # adaptive runs stop with an error after this many
     [output]
-    path = "trajectory.npz"            # .npz or .csv (spinax.io), optional extxyz = "x.xyz"
+    path = "trajectory.npz"            # .npz or .csv (spinax.io); optional extxyz = "x.xyz"
+                                       # (OVITO) and vtk = "frames" (a directory, ParaView)
+
+Output paths in a scene file must lie inside the scene file's directory or the working
+directory (relative paths are relative to the working directory); the command line
+(``--out``, ``--extxyz``, ``--vtk``) may write anywhere (``_outputs``).
 
 Every error is a ``SceneError`` (a ``ValueError``) that names the field, e.g.
 ``scene field 'inertia.moments': expected 3 numbers per body, got shape (2,)``.
@@ -39,6 +45,7 @@ TORQUE_TYPES = ("none", "body", "global", "damping", "proportional_damping", "gr
 _INERTIA_KINDS = ("moments", "tensor", "sphere", "transverse")
 _RANKS = {"moments": 1, "tensor": 2, "value": 1, "offset": 1, "g": 1}  # axes per body
 _TABLES = ("name", "description", "inertia", "torque", "initial", "time", "solver", "output")
+SUFFIXES = {"path": (".npz", ".csv"), "extxyz": (".xyz", ".extxyz"), "vtk": ()}
 
 
 class SceneError(ValueError):
@@ -58,13 +65,50 @@ class Scene:
     torque: dict[str, Any]
     q0: np.ndarray
     omega0: np.ndarray
-    ts: np.ndarray
+    times: tuple[float, float, int] | np.ndarray  # (t0, t1, saves) or the saved times
     solver: str
     dt: float | None
     rtol: float
     atol: float
+    max_steps: int
     output: dict[str, str]
     built: tuple | None = None  # (body, state0) of a ``spinax.scenes`` scene, built already
+
+    @property
+    def saves(self) -> int:
+        """The number of saved times (known before they are allocated)."""
+        return self.times[2] if isinstance(self.times, tuple) else self.times.size
+
+    @property
+    def span(self) -> tuple[float, float]:
+        """``(t0, t1)``, the first and last saved times."""
+        if isinstance(self.times, tuple):
+            return self.times[0], self.times[1]
+        return float(self.times[0]), float(self.times[-1])
+
+    @property
+    def ts(self) -> np.ndarray:
+        """The saved times ``(saves,)``."""
+        return np.linspace(*self.times) if isinstance(self.times, tuple) else self.times
+
+    @property
+    def bodies(self) -> int:
+        """The number of bodies (1 for an unbatched scene)."""
+        return int(np.prod(self.q0.shape[:-1]))
+
+
+def shown(value: Any) -> str:
+    """``repr(value)``, shortened to one readable line."""
+    text = repr(value)
+    return text if len(text) <= 60 else f"{text[:50]}... ({type(value).__name__})"
+
+
+def suffix_problem(path: str, key: str) -> str | None:
+    """Why ``path`` cannot be the output ``key`` (``path``, ``extxyz``, ``vtk``), or ``None``."""
+    allowed = SUFFIXES[key]
+    if allowed and Path(path).suffix not in allowed:
+        return f"{path!r} must end in {' or '.join(allowed)}"
+    return None
 
 
 def read_scene_file(path: str | Path) -> dict[str, Any]:
@@ -73,15 +117,20 @@ def read_scene_file(path: str | Path) -> dict[str, Any]:
     if path.suffix not in (".toml", ".json"):
         raise SceneError("file", f"{path} must end in .toml or .json")
     try:
-        text = path.read_text()
+        text = path.read_bytes().decode("utf-8-sig")
     except OSError as error:
         raise SceneError("file", f"cannot read {path}: {error.strerror}") from None
+    except UnicodeDecodeError as error:
+        raise SceneError("file", f"{path} is not UTF-8 text (byte {error.start})") from None
     try:
         return tomllib.loads(text) if path.suffix == ".toml" else json.loads(text)
     except (tomllib.TOMLDecodeError, json.JSONDecodeError) as error:
+        problem = str(error).splitlines()[0]
         raise SceneError(
-            "file", f"{path} is not valid {path.suffix[1:].upper()}: {error}"
+            "file", f"{path} is not valid {path.suffix[1:].upper()}: {problem}"
         ) from None
+    except RecursionError:
+        raise SceneError("file", f"{path} nests arrays or tables too deeply") from None
 
 
 def _table(raw: dict, name: str, required: bool) -> dict:
@@ -106,8 +155,8 @@ def _array(value, field: str, last: tuple[int, ...], *, positive: bool = False) 
     """A finite float array whose trailing shape is ``last`` (leading axes: bodies)."""
     try:
         x = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise SceneError(field, f"expected numbers, got {value!r}") from None
+    except (TypeError, ValueError, OverflowError, RecursionError):
+        raise SceneError(field, f"expected numbers, got {shown(value)}") from None
     if x.ndim < len(last) or x.shape[x.ndim - len(last) :] != last or x.ndim > len(last) + 1:
         want = " × ".join(map(str, last)) if last else "a number"
         per = f"{want} numbers" if last else want
@@ -162,32 +211,50 @@ def _torque(table: dict) -> dict[str, Any]:
     return out
 
 
-def _times(table: dict) -> np.ndarray:
+def _number(table: dict, key: str, field: str) -> float:
+    """A finite number (not a bool) ``table[key]``."""
+    value = table.get(key)
+    if not isinstance(value, int | float) or isinstance(value, bool):
+        raise SceneError(field, f"missing or not a number, got {shown(value)}")
+    try:
+        number = float(value)
+    except OverflowError:
+        number = math.inf
+    if not math.isfinite(number):
+        raise SceneError(field, f"must be finite, got {shown(value)}")
+    return number
+
+
+def _times(table: dict) -> tuple[float, float, int] | np.ndarray:
     _unknown(table, ("t0", "t1", "saves", "ts"), "time")
     if "ts" in table:
         ts = _array(table["ts"], "time.ts", ())
         if ts.ndim != 1 or ts.size < 2 or not np.all(np.diff(ts) > 0):
             raise SceneError("time.ts", "must be a list of at least 2 increasing times")
         return ts
-    for key in ("t0", "t1"):
-        if not isinstance(table.get(key), int | float) or isinstance(table.get(key), bool):
-            raise SceneError(f"time.{key}", "missing or not a number")
-    t0, t1 = float(table["t0"]), float(table["t1"])
-    if not (math.isfinite(t0) and math.isfinite(t1) and t1 > t0):
-        raise SceneError("time.t1", f"must be finite and after t0 = {t0}")
+    t0, t1 = _number(table, "t0", "time.t0"), _number(table, "t1", "time.t1")
+    if not t1 > t0:
+        raise SceneError("time.t1", f"must be after t0 = {t0}")
     saves = table.get("saves", 101)
     if not isinstance(saves, int) or isinstance(saves, bool) or saves < 2:
-        raise SceneError("time.saves", f"must be an integer >= 2, got {saves!r}")
-    return np.linspace(t0, t1, saves)
+        raise SceneError("time.saves", f"must be an integer >= 2, got {shown(saves)}")
+    return t0, t1, saves  # allocated later: a huge count is refused by the work estimate
 
 
 def _positive_number(table: dict, key: str, default: float | None, field: str) -> float | None:
-    value = table.get(key, default)
-    if value is None:
+    if table.get(key, default) is None:
         return None
-    if not isinstance(value, int | float) or isinstance(value, bool) or not value > 0:
-        raise SceneError(field, f"must be a positive number, got {value!r}")
-    return float(value)
+    value = _number({key: table.get(key, default)}, key, field)
+    if not value > 0:
+        raise SceneError(field, f"must be a positive number, got {shown(table.get(key))}")
+    return value
+
+
+def _max_steps(table: dict) -> int:
+    value = table.get("max_steps", 100_000)
+    if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+        raise SceneError("solver.max_steps", f"must be a positive integer, got {shown(value)}")
+    return value
 
 
 def _initial(table: dict, inertia: dict, torque: dict) -> tuple[np.ndarray, np.ndarray]:
@@ -221,27 +288,31 @@ def parse_scene(raw: dict[str, Any], default_name: str = "scene") -> Scene:
     q0, omega0 = _initial(_table(raw, "initial", required=True), inertia, torque)
     ts = _times(_table(raw, "time", required=True))
     solver = _table(raw, "solver", required=False)
-    _unknown(solver, ("name", "dt", "rtol", "atol"), "solver")
+    _unknown(solver, ("name", "dt", "rtol", "atol", "max_steps"), "solver")
     name = solver.get("name", "auto")
     if not isinstance(name, str):
-        raise SceneError("solver.name", f"must be a string, got {name!r}")
+        raise SceneError("solver.name", f"must be a string, got {shown(name)}")
     output = _table(raw, "output", required=False)
-    _unknown(output, ("path", "extxyz"), "output")
+    _unknown(output, tuple(SUFFIXES), "output")
     for key, value in output.items():
-        if not isinstance(value, str):
-            raise SceneError(f"output.{key}", f"must be a path string, got {value!r}")
-    if "path" in output and Path(output["path"]).suffix not in (".npz", ".csv"):
-        raise SceneError("output.path", f"{output['path']!r} must end in .npz or .csv")
+        if not isinstance(value, str) or not value:
+            raise SceneError(f"output.{key}", f"must be a path string, got {shown(value)}")
+        if problem := suffix_problem(value, key):
+            raise SceneError(f"output.{key}", problem)
+    scene_name = raw.get("name", default_name)
+    if not isinstance(scene_name, str) or not scene_name:
+        raise SceneError("name", f"must be a string, got {shown(scene_name)}")
     return Scene(
-        name=str(raw.get("name", default_name)),
+        name=scene_name,
         inertia=inertia,
         torque=torque,
         q0=q0,
         omega0=omega0,
-        ts=ts,
+        times=ts,
         solver=name,
         dt=_positive_number(solver, "dt", None, "solver.dt"),
         rtol=_positive_number(solver, "rtol", 1e-8, "solver.rtol"),
         atol=_positive_number(solver, "atol", 1e-8, "solver.atol"),
+        max_steps=_max_steps(solver),
         output=dict(output),
     )

@@ -1,4 +1,8 @@
-"""``spinax simulate``: build a scene's body, state and solver, integrate, write the trajectory."""
+"""``spinax simulate``: load a scene, check its outputs and its work, integrate, write.
+
+Every failure is one line on stderr naming the scene and the problem, exit status 1, and leaves
+every output as it was (``_outputs``); nothing is computed before the outputs are checked.
+"""
 
 import math
 import sys
@@ -8,7 +12,9 @@ from pathlib import Path
 
 import numpy as np
 
+from ._outputs import plan_outputs, write_outputs
 from ._scene import Scene, SceneError, parse_scene, read_scene_file
+from ._work import estimate, progress_meter
 
 _DIFFRAX_SOLVERS = ("Tsit5", "Dopri5", "Dopri8", "Bosh3", "Heun", "Midpoint", "Ralston", "Euler")
 
@@ -92,8 +98,16 @@ def solver_from_name(name: str):
     raise SceneError("solver.name", f"unknown solver {name!r} (one of {known})")
 
 
-def simulate(scene: Scene) -> Run:
-    """Integrate ``scene`` at its saved times (float64); raises ``SceneError`` on bad input."""
+def _message(error: BaseException) -> str:
+    """The first line of ``error`` that says what went wrong (equinox prefixes stack notes)."""
+    lines = [ln.strip() for ln in str(error).splitlines() if ln.strip()]
+    lines = [ln for ln in lines if not ln.startswith(("Above is the stack", "Below is the"))]
+    return lines[0] if lines else type(error).__name__
+
+
+def simulate(scene: Scene, progress_meter=None) -> Run:
+    """Integrate ``scene`` at its saved times (float64); raises ``SceneError`` on bad input or
+    a failed solve (``max_steps`` reached, non-finite values), with a one-line message."""
     import diffrax as dfx
     import jax
     import jax.numpy as jnp
@@ -108,13 +122,13 @@ def simulate(scene: Scene) -> Run:
         body, state0 = scene.built
     solver = solver_from_name(scene.solver)
     ts = jnp.asarray(scene.ts)
-    span = float(scene.ts[-1] - scene.ts[0])
+    t0, t1 = scene.span
     if scene.dt is None:
         controller = dfx.PIDController(rtol=scene.rtol, atol=scene.atol)
-        max_steps = 100_000
+        max_steps = scene.max_steps
     else:
         controller = dfx.ConstantStepSize()
-        max_steps = max(4096, math.ceil(span / scene.dt) + 16)
+        max_steps = max(4096, math.ceil((t1 - t0) / scene.dt) + 16)
     start = time.perf_counter()
     try:
         sol = integrate(
@@ -127,34 +141,25 @@ def simulate(scene: Scene) -> Run:
             saveat=dfx.SaveAt(ts=ts),
             stepsize_controller=None if solver is None else controller,
             max_steps=max_steps,
+            progress_meter=progress_meter or dfx.NoProgressMeter(),
+            throw=False,
         )
         q, omega = np.asarray(sol.ys.q), np.asarray(sol.ys.omega)
-    except (ValueError, TypeError, RuntimeError) as error:  # bad solver/scene, max_steps, ...
-        raise SceneError(
-            "solver", f"{scene.solver}: {str(error).strip().splitlines()[0]}"
-        ) from None
+    except (ValueError, TypeError, RuntimeError) as error:  # bad solver/scene combinations
+        raise SceneError("solver", f"{scene.solver}: {_message(error)}") from None
     seconds = time.perf_counter() - start
+    if bool(sol.result == dfx.RESULTS.max_steps_reached):
+        raise SceneError(
+            "solver",
+            f"{scene.solver} stopped at max_steps = {max_steps:,} before t1 = {t1:g} (raise "
+            "solver.max_steps, loosen rtol/atol or give a fixed dt)",
+        )
+    if not bool(sol.result == dfx.RESULTS.successful):
+        raise SceneError("solver", f"{scene.solver} failed: {_message(dfx.RESULTS[sol.result])}")
     if not (np.all(np.isfinite(q)) and np.all(np.isfinite(omega))):
         raise SceneError("solver", f"{scene.solver} produced non-finite values (smaller dt?)")
     steps = int(np.max(np.asarray(sol.stats.get("num_steps", 0))))
-    return Run(scene, body, np.asarray(scene.ts), q, omega, sol.stats["method"], steps, seconds)
-
-
-def write_run(run: Run, out: str | None) -> list[Path]:
-    """Write the trajectory (``.npz``/``.csv``, bodies first) and an optional extended XYZ."""
-    from ..io import save_trajectory, write_extxyz
-
-    path = out or run.scene.output.get("path") or f"{run.scene.name}.npz"
-    if Path(path).suffix not in (".npz", ".csv"):
-        raise SceneError("--out", f"{path!r} must end in .npz or .csv")
-    batched = run.q.ndim == 3
-    q = np.moveaxis(run.q, 0, 1) if batched else run.q
-    omega = np.moveaxis(run.omega, 0, 1) if batched else run.omega
-    written = [save_trajectory(path, run.t, q, omega)]
-    if "extxyz" in run.scene.output:
-        frames = run.q if batched else run.q[:, None]
-        written.append(write_extxyz(run.scene.output["extxyz"], frames, times=run.t))
-    return written
+    return Run(scene, body, scene.ts, q, omega, sol.stats["method"], steps, seconds)
 
 
 def _benchmark_scene(name: str) -> Scene:
@@ -164,37 +169,53 @@ def _benchmark_scene(name: str) -> Scene:
 
     made = scenes.scene(name)
     return Scene(
-        name=name,
+        name=name.replace("_", "-"),
         inertia={},
         torque={},
         q0=np.asarray(made.state0.q),
         omega0=np.asarray(made.state0.omega),
-        ts=np.linspace(*made.span, 101),
+        times=(float(made.span[0]), float(made.span[1]), 101),
         solver="auto",
         dt=None,
         rtol=1e-8,
         atol=1e-8,
+        max_steps=100_000,
         output={},
         built=(made.body, made.state0),
     )
 
 
-def _load(scene_or_file: str) -> Scene:
+def builtin_names() -> dict[str, str]:
+    """Every built-in scene: its name spelt with hyphens, then its description."""
     from .. import scenes
     from ._builtin import BUILTIN
 
-    if scene_or_file in BUILTIN:
-        return parse_scene(BUILTIN[scene_or_file], default_name=scene_or_file)
-    if scene_or_file in scenes.SCENES:
-        return _benchmark_scene(scene_or_file)
+    names = {name: raw["description"] for name, raw in BUILTIN.items()}
+    for name in scenes.SCENES:
+        names[name.replace("_", "-")] = f"benchmark scene (spinax.scenes.{name})"
+    return names
+
+
+def _load(scene_or_file: str) -> tuple[Scene, Path | None]:
+    """The scene named ``scene_or_file`` (``heavy-top`` or ``heavy_top``) or read from that
+    ``.toml``/``.json`` file, and the file (``None`` for a built-in scene)."""
+    from .. import scenes
+    from ._builtin import BUILTIN
+
     path = Path(scene_or_file)
-    if path.suffix not in (".toml", ".json"):
-        names = ", ".join([*BUILTIN, *scenes.SCENES])
-        raise SceneError(
-            "file",
-            f"{scene_or_file!r} is neither a .toml/.json file nor a built-in scene ({names})",
-        )
-    return parse_scene(read_scene_file(path), default_name=path.stem)
+    if path.suffix in (".toml", ".json"):
+        return parse_scene(read_scene_file(path), default_name=path.stem), path
+    name = scene_or_file.replace("_", "-")
+    if name in BUILTIN:
+        return parse_scene(BUILTIN[name], default_name=name), None
+    benchmark = {n.replace("_", "-"): n for n in scenes.SCENES}
+    if name in benchmark:
+        return _benchmark_scene(benchmark[name]), None
+    raise SceneError(
+        "file",
+        f"{scene_or_file!r} is neither a .toml/.json file nor a built-in scene "
+        f"({', '.join(builtin_names())})",
+    )
 
 
 def _summary(run: Run) -> str:
@@ -217,34 +238,62 @@ def _summary(run: Run) -> str:
     return "\n".join(lines)
 
 
-def run_simulate(scene_or_file: str | None, *, out=None, list_=False, example=False) -> int:
-    """The ``spinax simulate`` command; returns the exit status."""
-    from ._builtin import BUILTIN, EXAMPLE_TOML
-
+def run_simulate(
+    scene_or_file: str | None,
+    *,
+    out: str | None = None,
+    extxyz: str | None = None,
+    vtk: str | None = None,
+    force: bool = False,
+    quiet: bool = False,
+    list_: bool = False,
+    example: bool = False,
+) -> int:
+    """The ``spinax simulate`` command; returns the exit status (0 done, 1 bad input or a
+    failed run, with one line on stderr and no output written or changed, 2 bad usage)."""
     if list_:
-        from .. import scenes
-
-        for name, raw in BUILTIN.items():
-            print(f"{name:24s}{raw['description']}")
-        for name in scenes.SCENES:
-            print(f"{name:24s}benchmark scene (spinax.scenes.{name})")
+        for name, description in builtin_names().items():
+            print(f"{name:24s}{description}")
+        print("(names may be spelt with _ or -)")
         return 0
     if example:
+        from ._builtin import EXAMPLE_TOML
+
         print(EXAMPLE_TOML, end="")
         return 0
     if scene_or_file is None:
         print("spinax simulate: give a scene file or a built-in name (--list)", file=sys.stderr)
         return 2
-    import jax
-
-    jax.config.update("jax_enable_x64", True)  # before any scene builds its arrays
     try:
-        run = simulate(_load(scene_or_file))
-        written = write_run(run, out)
-    except (SceneError, OSError) as error:
-        print(f"spinax simulate: {scene_or_file}: {error}", file=sys.stderr)
+        scene, scene_file = _load(scene_or_file)
+        outputs = plan_outputs(scene, scene_file, path=out, extxyz=extxyz, vtk=vtk)
+        work = estimate(scene, outputs)
+        if not force and (refusal := work.refusal()) is not None:
+            raise ValueError(refusal)
+        if work.long and not quiet:
+            print(f"spinax simulate: {scene.name}: {work.describe()}", file=sys.stderr)
+        run = simulate(scene, progress_meter(work, quiet))
+        write_outputs(outputs, run.t, run.q, run.omega)
+    except KeyboardInterrupt:
+        print(f"spinax simulate: {scene_or_file}: interrupted; nothing written", file=sys.stderr)
+        return 130
+    except Exception as error:  # every failure is one line, never a traceback
+        print(f"spinax simulate: {scene_or_file}: {_described(error)}", file=sys.stderr)
         return 1
     print(_summary(run))
-    for path in written:
-        print(f"  wrote {path}")
+    for path in outputs.paths():
+        frames = f" ({run.t.size} VTK frames)" if path == outputs.vtk else ""
+        print(f"  wrote {path}{frames}")
     return 0
+
+
+def _described(error: Exception) -> str:
+    """One line: a ``ValueError``'s message as it is, anything else with its kind."""
+    if isinstance(error, MemoryError):
+        return "out of memory (save fewer times or simulate fewer bodies)"
+    if isinstance(error, OSError) and error.strerror:
+        where = f"{error.filename}: " if error.filename else ""
+        return f"{where}{error.strerror}"
+    if isinstance(error, ValueError):
+        return _message(error)
+    return f"{type(error).__name__}: {_message(error)}"

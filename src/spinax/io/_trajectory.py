@@ -1,16 +1,23 @@
 """Trajectories as NPZ or CSV files that state their conventions.
 
 A trajectory is times ``t (T,)``, orientations ``q (T, 4)`` and optionally body-frame angular
-velocities ``omega (T, 3)``; a batch of N bodies has ``q (N, T, 4)`` and ``omega (N, T, 3)``
-(body axis first). Quaternions are written scalar first, ``q = q^GB`` (body → global), and every
-file says so: NPZ files carry a ``conventions`` entry, CSV files a ``#`` header and the column
-names ``q0..q3`` (scalar first). Reading a CSV without our header works when its column names
-leave no doubt: ``q0 q1 q2 q3`` (scalar first) or ``qx qy qz qw`` (scalar last, converted).
+velocities ``omega (T, 3)``; a batch of N bodies has ``q (T, N, 4)`` and ``omega (T, N, 3)``:
+time first, the layout of ``spinax.integrate``'s ``sol.ys``, so ``save_trajectory(path,
+sol.ts, sol.ys.q, sol.ys.omega)`` needs no transposition. Quaternions are written scalar first,
+``q = q^GB`` (body → global), and every file says so: NPZ files carry a ``conventions`` entry,
+CSV files a ``#`` header and the column names ``q0..q3`` (scalar first), one row per body and
+time (a ``body`` column for batches). NPZ files of format v1 (bodies first, ``(N, T, 4)``) are
+still read, and returned time first. Reading a CSV without our header works when its column
+names leave no doubt: ``q0 q1 q2 q3`` (scalar first) or ``qx qy qz qw`` (scalar last, converted).
+
+Every problem with a file is a one-line ``ValueError`` that starts with the file's name.
 """
 
 import csv
 import io
 import os
+import zipfile
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -18,22 +25,28 @@ import numpy as np
 from ._atomic import atomic_open
 
 CONVENTIONS = (
-    "spinax trajectory v1; quaternion scalar-first (q0, q1, q2, q3), Hamilton product, "
-    "q = q^GB takes body components to global; omega is the body-frame angular velocity in rad/s"
+    "spinax trajectory v2; arrays time first: t (T,), q (T, N, 4), omega (T, N, 3), without N "
+    "for one body; quaternion scalar-first (q0, q1, q2, q3), Hamilton product, q = q^GB takes "
+    "body components to global; omega is the body-frame angular velocity in rad/s"
 )
+_V1 = "spinax trajectory v1"  # bodies first: q (N, T, 4)
 _Q_COLUMNS = ("q0", "q1", "q2", "q3")
 _Q_XYZW_COLUMNS = ("qx", "qy", "qz", "qw")
 _OMEGA_COLUMNS = ("omega_x", "omega_y", "omega_z")
+_ZIP_MAGIC = (b"PK\x03\x04", b"PK\x05\x06")
+_NPY_MAGIC = b"\x93NUMPY"
 
 
-def _validated(t, q, omega):
+def _shaped(t, q, omega):
+    """``t (T,)``, ``q (T, 4)`` or ``(T, N, 4)``, ``omega`` like ``q`` with 3, as float arrays."""
     t = np.asarray(t, dtype=float)
     q = np.asarray(q, dtype=float)
     if t.ndim != 1:
         raise ValueError(f"t must have shape (T,); got {t.shape}")
-    if q.ndim not in (2, 3) or q.shape[-2:] != (t.shape[0], 4):
+    if q.ndim not in (2, 3) or q.shape[0] != t.shape[0] or q.shape[-1] != 4:
         raise ValueError(
-            f"q must have shape (T, 4) or (N, T, 4) with T = {t.shape[0]}; got {q.shape}"
+            f"q must have shape (T, 4) or (T, N, 4) (time first, as spinax.integrate returns) "
+            f"with T = {t.shape[0]}; got {q.shape}"
         )
     if omega is not None:
         omega = np.asarray(omega, dtype=float)
@@ -43,42 +56,68 @@ def _validated(t, q, omega):
     return t, q, omega
 
 
-def save_trajectory(path: str | os.PathLike, t, q, omega=None) -> Path:
-    """Write a trajectory to ``path`` (``.npz`` or ``.csv``), atomically.
+def _index(bad: np.ndarray) -> str:
+    index = tuple(int(i) for i in np.argwhere(bad)[0])
+    return str(index[0] if len(index) == 1 else index)
+
+
+def save_trajectory(
+    path: str | os.PathLike, t, q, omega=None, *, unit_tolerance: float = 1e-6
+) -> Path:
+    """Write a trajectory to ``path`` (``.npz`` or ``.csv``), atomically (``spinax.io``).
 
     Args:
         path: destination; the suffix picks the format.
-        t: times, shape ``(T,)``.
-        q: unit quaternions ``q^GB``, scalar first, shape ``(T, 4)`` or ``(N, T, 4)``.
+        t: times, shape ``(T,)``, finite.
+        q: unit quaternions ``q^GB``, scalar first, shape ``(T, 4)`` or ``(T, N, 4)``: time
+            first, as ``spinax.integrate`` returns them (``sol.ys.q``).
         omega: body-frame angular velocities, shape ``q.shape[:-1] + (3,)``, optional.
+        unit_tolerance: the largest ``| |q| − 1 |`` written.
 
     Returns:
         The path written.
+
+    Raises:
+        ValueError: a wrong shape, an unknown suffix, a non-finite value or a quaternion whose
+            norm is off 1 by more than ``unit_tolerance``, naming the first index
+            ``(time, body)``; nothing is written.
     """
     path = Path(path)
-    t, q, omega = _validated(t, q, omega)
+    if path.suffix not in (".npz", ".csv"):
+        raise ValueError(f"unknown trajectory format {path.suffix!r}: use .npz or .csv")
+    t, q, omega = _shaped(t, q, omega)
+    for name, values in (("t", t), ("q", q), ("omega", omega)):
+        if values is not None and not np.all(np.isfinite(values)):
+            bad = ~np.isfinite(values)
+            bad = bad if name == "t" else bad.any(axis=-1)
+            raise ValueError(f"{name} is NaN or infinite at index {_index(bad)}")
+    off = np.abs(np.linalg.norm(q, axis=-1) - 1) > unit_tolerance
+    if np.any(off):
+        norm = np.linalg.norm(q[tuple(np.argwhere(off)[0])])
+        raise ValueError(
+            f"q is not a unit quaternion at index {_index(off)} (norm {norm:.9g}, tolerance "
+            f"{unit_tolerance:g}); normalise it (spinax.quaternion.normalize)"
+        )
     if path.suffix == ".npz":
         arrays = {"t": t, "q": q, "conventions": np.array(CONVENTIONS)}
         if omega is not None:
             arrays["omega"] = omega
         with atomic_open(path, "wb") as f:
             np.savez(f, **arrays)
-    elif path.suffix == ".csv":
-        batched = q.ndim == 3
-        qb = q if batched else q[None]
-        wb = None if omega is None else (omega if batched else omega[None])
-        header = (("body",) if batched else ()) + ("t", *_Q_COLUMNS)
-        header += _OMEGA_COLUMNS if omega is not None else ()
-        with atomic_open(path, "w") as f:
-            f.write(f"# {CONVENTIONS}\n")
-            writer = csv.writer(f)
-            writer.writerow(header)
-            for body in range(qb.shape[0]):
-                cols = [np.broadcast_to(float(body), t.shape)] if batched else []
-                cols += [t, *qb[body].T] + ([] if wb is None else [*wb[body].T])
-                writer.writerows(np.stack(cols, axis=-1).tolist())
-    else:
-        raise ValueError(f"unknown trajectory format {path.suffix!r}: use .npz or .csv")
+        return path
+    batched = q.ndim == 3
+    qb = np.moveaxis(q, 1, 0) if batched else q[None]  # rows are grouped by body
+    wb = None if omega is None else (np.moveaxis(omega, 1, 0) if batched else omega[None])
+    header = (("body",) if batched else ()) + ("t", *_Q_COLUMNS)
+    header += _OMEGA_COLUMNS if omega is not None else ()
+    with atomic_open(path, "w") as f:
+        f.write(f"# {CONVENTIONS}\n")
+        writer = csv.writer(f)
+        writer.writerow(header)
+        for body in range(qb.shape[0]):
+            cols = [np.broadcast_to(float(body), t.shape)] if batched else []
+            cols += [t, *qb[body].T] + ([] if wb is None else [*wb[body].T])
+            writer.writerows(np.stack(cols, axis=-1).tolist())
     return path
 
 
@@ -86,67 +125,114 @@ def load_trajectory(path: str | os.PathLike) -> dict[str, np.ndarray]:
     """Read a trajectory written by :func:`save_trajectory` (or a CSV with clear column names).
 
     Returns:
-        ``{"t": (T,), "q": (T, 4) or (N, T, 4), "omega": same with 3}`` (``omega`` only if
-        present), quaternions scalar first.
+        ``{"t": (T,), "q": (T, 4) or (T, N, 4), "omega": same with 3}`` (``omega`` only if
+        present): time first, quaternions scalar first.
 
     Raises:
-        ValueError: unknown format, missing or ambiguous quaternion columns, ragged bodies.
+        ValueError: one line naming the file and the problem: an unknown suffix, a file that
+            is not an NPZ archive (a ``.npy`` file, a truncated or corrupt archive) or not a
+            spinax trajectory, an array missing or not numeric, missing, partial or ambiguous
+            columns, text that is not UTF-8 (a byte-order mark is fine), non-numeric values,
+            ragged bodies.
+        OSError: the file cannot be opened.
     """
     path = Path(path)
-    if path.suffix == ".npz":
-        with np.load(path) as data:
-            if "conventions" not in data or not str(data["conventions"]).startswith(
-                "spinax trajectory v1"
-            ):
-                raise ValueError(f"{path}: not a spinax trajectory (no 'conventions' entry)")
-            out = {k: np.asarray(data[k]) for k in ("t", "q", "omega") if k in data}
-        _validated(out["t"], out["q"], out.get("omega"))
-        return out
-    if path.suffix != ".csv":
-        raise ValueError(f"unknown trajectory format {path.suffix!r}: use .npz or .csv")
-    return _load_csv(path)
+    if path.suffix not in (".npz", ".csv"):
+        raise ValueError(f"{path}: unknown trajectory format {path.suffix!r}: use .npz or .csv")
+    raw = path.read_bytes()
+    try:
+        out = _parse_npz(raw) if path.suffix == ".npz" else _parse_csv(raw)
+        _shaped(out["t"], out["q"], out.get("omega"))
+    except ValueError as error:
+        raise ValueError(f"{path}: {error}") from None
+    return out
 
 
-def _load_csv(path: Path) -> dict[str, np.ndarray]:
-    lines = [ln for ln in path.read_text().splitlines() if ln.strip() and not ln.startswith("#")]
+def _parse_npz(raw: bytes) -> dict[str, np.ndarray]:
+    if raw.startswith(_NPY_MAGIC):
+        raise ValueError("a .npy array, not an NPZ archive (write with spinax.io.save_trajectory)")
+    if not raw.startswith(_ZIP_MAGIC):
+        raise ValueError("not an NPZ archive (no zip signature)")
+    try:
+        archive = np.load(io.BytesIO(raw), allow_pickle=False)
+    except (zipfile.BadZipFile, EOFError, ValueError, OSError) as error:
+        raise ValueError(f"a truncated or corrupt NPZ archive ({error})") from None
+    with archive:
+        if "conventions" not in archive.files:
+            raise ValueError("not a spinax trajectory (no 'conventions' entry)")
+        out = {k: _member(archive, k) for k in ("conventions", "t", "q", "omega") if k in archive}
+    conventions = str(out.pop("conventions"))
+    if not conventions.startswith(("spinax trajectory v2", _V1)):
+        raise ValueError(f"unknown trajectory format {conventions[:40]!r}")
+    for key in ("t", "q"):
+        if key not in out:
+            raise ValueError(f"no array {key!r} (a trajectory has t, q and optionally omega)")
+        if out[key].dtype.kind not in "fiu":
+            raise ValueError(f"array {key!r} holds {out[key].dtype}, not numbers")
+    if conventions.startswith(_V1):
+        out = {k: np.moveaxis(v, 0, 1) if v.ndim == 3 else v for k, v in out.items()}
+    return out
+
+
+def _member(archive, key: str) -> np.ndarray:
+    try:
+        return np.asarray(archive[key])
+    except ValueError as error:  # object arrays would need pickle, which is never loaded
+        raise ValueError(f"array {key!r} cannot be read without pickle ({error})") from None
+    except (zipfile.BadZipFile, zlib.error, EOFError, OSError) as error:
+        raise ValueError(f"array {key!r} is truncated or corrupt ({error})") from None
+
+
+def _parse_csv(raw: bytes) -> dict[str, np.ndarray]:
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as error:
+        raise ValueError(f"not UTF-8 text (byte {error.start})") from None
+    lines = [ln for ln in text.splitlines() if ln.strip() and not ln.startswith("#")]
     if not lines:
-        raise ValueError(f"{path}: no header row")
+        raise ValueError("no header row")
+    if len(lines) < 2:
+        raise ValueError("no data rows")
     names = [n.strip() for n in next(csv.reader([lines[0]]))]
+    if len(set(names)) != len(names):
+        raise ValueError(f"repeated column names {names}")
     try:
         values = np.loadtxt(io.StringIO("\n".join(lines[1:])), delimiter=",", ndmin=2)
     except ValueError as e:
-        raise ValueError(f"{path}: non-numeric data ({e})") from None
+        raise ValueError(f"non-numeric data ({str(e).splitlines()[0]})") from None
     if values.shape[1] != len(names):
-        raise ValueError(f"{path}: {len(names)} column names but {values.shape[1]} values per row")
+        raise ValueError(f"{len(names)} column names but {values.shape[1]} values per row")
     col = {n: values[:, i] for i, n in enumerate(names)}
     if "t" not in col:
-        raise ValueError(f"{path}: no column 't'")
+        raise ValueError(f"no column 't' (columns {names})")
     if all(c in col for c in _Q_COLUMNS):
         q = np.stack([col[c] for c in _Q_COLUMNS], axis=-1)
     elif all(c in col for c in _Q_XYZW_COLUMNS):
         q = np.stack([col[c] for c in ("qw", "qx", "qy", "qz")], axis=-1)
     else:
         raise ValueError(
-            f"{path}: quaternion columns must be named q0,q1,q2,q3 (scalar first) "
+            "quaternion columns must be named q0,q1,q2,q3 (scalar first) "
             f"or qx,qy,qz,qw (scalar last); got {names}"
         )
-    omega = (
-        np.stack([col[c] for c in _OMEGA_COLUMNS], axis=-1) if _OMEGA_COLUMNS[0] in col else None
-    )
+    present = [c for c in _OMEGA_COLUMNS if c in col]
+    if present and len(present) < 3:
+        missing = [c for c in _OMEGA_COLUMNS if c not in col]
+        raise ValueError(f"columns {present} without {missing} (omega needs all three)")
+    omega = np.stack([col[c] for c in _OMEGA_COLUMNS], axis=-1) if present else None
     t = col["t"]
     if "body" in col:
         bodies = np.unique(col["body"])
-        counts = {b: int(np.sum(col["body"] == b)) for b in bodies}
+        counts = {float(b): int(np.sum(col["body"] == b)) for b in bodies}
         if len(set(counts.values())) != 1:
-            raise ValueError(f"{path}: bodies have different numbers of rows: {counts}")
-        order = np.lexsort((t, col["body"]))
-        n, steps = len(bodies), counts[bodies[0]]
+            raise ValueError(f"bodies have different numbers of rows: {counts}")
+        order = np.argsort(col["body"], kind="stable")  # each body's rows keep their order
+        n, steps = len(bodies), counts[float(bodies[0])]
         t_all = t[order].reshape(n, steps)
         if not np.all(t_all == t_all[0]):
-            raise ValueError(f"{path}: bodies are sampled at different times")
+            raise ValueError("bodies are sampled at different times")
         t = t_all[0]
-        q = q[order].reshape(n, steps, 4)
-        omega = None if omega is None else omega[order].reshape(n, steps, 3)
+        q = np.moveaxis(q[order].reshape(n, steps, 4), 0, 1)
+        omega = None if omega is None else np.moveaxis(omega[order].reshape(n, steps, 3), 0, 1)
     out = {"t": t, "q": q}
     if omega is not None:
         out["omega"] = omega
