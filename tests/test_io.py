@@ -8,8 +8,9 @@ from spinax import io
 
 
 def _trajectory(rng, n_bodies=None):
+    """Times (7,) and a random q, ω, time first: (7, 4) or (7, N, 4)."""
     t = np.linspace(0.0, 1.0, 7)
-    shape = (7,) if n_bodies is None else (n_bodies, 7)
+    shape = (7,) if n_bodies is None else (7, n_bodies)
     q = rng.normal(size=(*shape, 4))
     q /= np.linalg.norm(q, axis=-1, keepdims=True)
     return t, q, rng.normal(size=(*shape, 3))
@@ -33,7 +34,7 @@ def test_round_trip(tmp_path, rng, suffix, n_bodies, with_omega):
 def test_files_state_the_conventions(tmp_path, rng):
     t, q, omega = _trajectory(rng)
     text = io.save_trajectory(tmp_path / "a.csv", t, q, omega).read_text()
-    assert text.startswith("# spinax trajectory v1; quaternion scalar-first")
+    assert text.startswith("# spinax trajectory v2; arrays time first") and "scalar-first" in text
     assert text.splitlines()[1] == "t,q0,q1,q2,q3,omega_x,omega_y,omega_z"
     with np.load(io.save_trajectory(tmp_path / "a.npz", t, q)) as data:
         assert "q^GB" in str(data["conventions"])
@@ -50,6 +51,8 @@ def test_scalar_last_csv_is_converted(tmp_path):
     [
         ("t,w,x,y,z\n0,1,0,0,0\n", "quaternion columns must be named"),
         ("q0,q1,q2,q3\n1,0,0,0\n", "no column 't'"),
+        ("t,q0,q1,q2,q3\n", "no data rows"),
+        ("t,q0,q1,q2,q3,t\n0,1,0,0,0,0\n", "repeated column names"),
         ("t,q0,q1,q2,q3\n0,1,0,0\n", "5 column names but 4 values"),
         ("t,q0,q1,q2,q3\n0,1,0,zero,0\n", "non-numeric"),
         ("body,t,q0,q1,q2,q3\n0,0,1,0,0,0\n0,1,1,0,0,0\n1,0,1,0,0,0\n", "different numbers"),
@@ -63,7 +66,7 @@ def test_bad_csv_names_the_problem(tmp_path, text, message):
 
 def test_bad_shapes_and_formats(tmp_path, rng):
     t, q, omega = _trajectory(rng)
-    with pytest.raises(ValueError, match="q must have shape"):
+    with pytest.raises(ValueError, match=r"q must have shape .*time first"):
         io.save_trajectory(tmp_path / "a.npz", t, q[:-1])
     with pytest.raises(ValueError, match="omega must have shape"):
         io.save_trajectory(tmp_path / "a.npz", t, q, omega[:, :2])
@@ -72,6 +75,7 @@ def test_bad_shapes_and_formats(tmp_path, rng):
     np.savez(tmp_path / "foreign.npz", t=t, q=q)
     with pytest.raises(ValueError, match="not a spinax trajectory"):
         io.load_trajectory(tmp_path / "foreign.npz")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["foreign.npz"]
 
 
 def test_failed_write_leaves_nothing(tmp_path, rng):
@@ -91,9 +95,8 @@ def _read_vtk_block(lines, header, n):
 
 
 def test_vtk_frames_carry_quaternions_and_axes(tmp_path, rng):
-    _, q, omega = _trajectory(rng, n_bodies=4)
-    q_frames = np.swapaxes(q, 0, 1)  # (T, N, 4)
-    paths = io.write_vtk(tmp_path, q_frames, omega=np.swapaxes(omega, 0, 1))
+    _, q_frames, omega = _trajectory(rng, n_bodies=4)  # (T, N, 4)
+    paths = io.write_vtk(tmp_path, q_frames, omega=omega)
     assert [p.name for p in paths] == [f"spinax_{k:05d}.vtk" for k in range(7)]
     lines = paths[2].read_text().splitlines()
     assert lines[0] == "# vtk DataFile Version 3.0" and "POINTS 4 double" in lines
@@ -104,8 +107,7 @@ def test_vtk_frames_carry_quaternions_and_axes(tmp_path, rng):
 
 
 def test_extxyz_is_scalar_last_for_ovito(tmp_path, rng):
-    _, q, _ = _trajectory(rng, n_bodies=2)
-    frames = np.swapaxes(q, 0, 1)
+    _, frames, _ = _trajectory(rng, n_bodies=2)
     text = io.write_extxyz(tmp_path / "t.xyz", frames, times=np.arange(7) * 0.5).read_text()
     lines = text.splitlines()
     assert len(lines) == 7 * (2 + 2) and lines[0] == "2"

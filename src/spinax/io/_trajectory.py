@@ -177,8 +177,8 @@ def _parse_npz(raw: bytes) -> dict[str, np.ndarray]:
 def _member(archive, key: str) -> np.ndarray:
     try:
         return np.asarray(archive[key])
-    except ValueError as error:  # object arrays would need pickle, which is never loaded
-        raise ValueError(f"array {key!r} cannot be read without pickle ({error})") from None
+    except ValueError:  # an object array: reading it would unpickle, which is never done
+        raise ValueError(f"array {key!r} holds Python objects, not numbers") from None
     except (zipfile.BadZipFile, zlib.error, EOFError, OSError) as error:
         raise ValueError(f"array {key!r} is truncated or corrupt ({error})") from None
 
