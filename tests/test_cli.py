@@ -46,8 +46,8 @@ path = "{path}"
 
 
 def _steady(t):
-    half = RATES[:, None] * t[None, :] / 2  # (N, T)
-    return np.concatenate([np.cos(half)[..., None], np.sin(half)[..., None] * AXES[:, None]], -1)
+    half = t[:, None] * RATES[None, :] / 2  # (T, N)
+    return np.concatenate([np.cos(half)[..., None], np.sin(half)[..., None] * AXES], -1)
 
 
 def _scene_dict(**changes):
@@ -121,9 +121,9 @@ def test_simulate_toml_to_npz_and_json_to_csv_round_trip(tmp_path, capsys):
     assert "method RKMK4, 2000 steps" in capsys.readouterr().out
     npz = load_trajectory(tmp_path / "spins.npz")
     np.testing.assert_allclose(npz["t"], np.linspace(0, 20, 201), rtol=0, atol=1e-14)
-    assert npz["q"].shape == (3, 201, 4) and npz["omega"].shape == (3, 201, 3)
+    assert npz["q"].shape == (201, 3, 4) and npz["omega"].shape == (201, 3, 3)
     np.testing.assert_allclose(npz["q"], _steady(npz["t"]), atol=1e-12)
-    np.testing.assert_allclose(npz["omega"], np.repeat(np.array(SPINS)[:, None], 201, 1))
+    np.testing.assert_allclose(npz["omega"], np.repeat(np.array(SPINS)[None], 201, 0))
 
     as_json = tmp_path / "spins.json"
     as_json.write_text(json.dumps(_scene_dict()))
@@ -144,7 +144,7 @@ def test_simulate_builtin_scene_and_extxyz(tmp_path, capsys):
     drift = float(text.split("energy ")[1].split(",")[0])
     assert drift < 1e-9  # RKMK4 at dt = 0.01 over 20 s
     run = load_trajectory(out)
-    w = run["omega"][1, :, 1]  # the body near the intermediate axis flips: ω_y changes sign
+    w = run["omega"][:, 1, 1]  # the body near the intermediate axis flips: ω_y changes sign
     assert w[0] > 1.9 and w.min() < -1.9
 
     raw = {**BUILTIN["tennis-racket-stepped"], "output": {"extxyz": str(tmp_path / "r.xyz")}}
@@ -152,7 +152,7 @@ def test_simulate_builtin_scene_and_extxyz(tmp_path, capsys):
     assert main(["simulate", str(tmp_path / "r.json"), "--out", str(tmp_path / "r.csv")]) == 0
     lines = (tmp_path / "r.xyz").read_text().splitlines()
     assert len(lines) == 201 * (3 + 2) and lines[0] == "3"
-    assert load_trajectory(tmp_path / "r.csv")["q"].shape == (3, 201, 4)
+    assert load_trajectory(tmp_path / "r.csv")["q"].shape == (201, 3, 4)
 
 
 def test_benchmark_scenes_are_built_in(capsys):
@@ -160,9 +160,9 @@ def test_benchmark_scenes_are_built_in(capsys):
     from spinax.cli._simulate import _load
 
     assert main(["simulate", "--list"]) == 0
-    listed = {line.split()[0] for line in capsys.readouterr().out.splitlines()}
-    assert listed == set(BUILTIN) | set(scenes.SCENES)
-    scene = _load("dzhanibekov")
+    listed = {line.split()[0] for line in capsys.readouterr().out.splitlines()[:-1]}
+    assert listed == set(BUILTIN) | {name.replace("_", "-") for name in scenes.SCENES}
+    scene, _ = _load("dzhanibekov")
     body, state0 = scene.built
     assert isinstance(state0, spinax.State) and state0.q.dtype == np.float64
     assert isinstance(body, spinax.RigidBody) and scene.solver == "auto" and scene.ts.size == 101
@@ -254,7 +254,7 @@ def test_demo_writes_table_and_charts(tmp_path, capsys):
     assert names == ["accuracy.txt", "exact.npz", "omega.png", "polhode.png", "triads.png"]
     assert all((out / n).stat().st_size > 1000 for n in names if n.endswith(".png"))
     exact = load_trajectory(out / "exact.npz")
-    assert exact["q"].shape == (4, 401, 4)
+    assert exact["q"].shape == (401, 4, 4)
     assert (out / "accuracy.txt").read_text().startswith("solver")
 
 
@@ -295,4 +295,4 @@ def test_scene_paths_are_relative_to_the_working_directory(tmp_path, monkeypatch
     scene.write_text(SCENE_TOML.format(path="rel.csv"))
     assert main(["simulate", str(scene)]) == 0
     assert "wrote rel.csv" in capsys.readouterr().out
-    assert load_trajectory(tmp_path / "rel.csv")["q"].shape == (3, 201, 4)
+    assert load_trajectory(tmp_path / "rel.csv")["q"].shape == (201, 3, 4)

@@ -7,6 +7,7 @@ import sys
 
 import numpy as np
 import pytest
+from _bad_trajectory_files import BAD_FILES, good_npz
 
 from spinax import io
 from spinax.io._atomic import all_or_none
@@ -67,42 +68,9 @@ def test_unit_tolerance_is_an_argument(tmp_path, rng):
     np.testing.assert_array_equal(io.load_trajectory(tmp_path / "a.npz")["q"], q)
 
 
-def _npz_bytes(tmp_path, **arrays):
-    path = tmp_path / "src.npz"
-    np.savez(path, **arrays)
-    data = path.read_bytes()
-    path.unlink()
-    return data
-
-
-def _good_npz(tmp_path, rng):
-    path = io.save_trajectory(tmp_path / "good.npz", np.linspace(0, 1, 50), _unit(rng, (50, 2)))
-    data = path.read_bytes()
-    path.unlink()
-    return data
-
-
-BAD_FILES = {
-    "omega_x only.csv": (b"t,q0,q1,q2,q3,omega_x\n0,1,0,0,0,0.5\n", "omega needs all three"),
-    "latin-1.csv": ("t,q0,q1,q2,q3\n0,1,0,0,0 # é\n".encode("latin-1"), "not UTF-8 text"),
-    "no q.npz": (lambda d, r: _npz_bytes(d, t=np.ones(3), conventions=np.array(
-        "spinax trajectory v2")), "no array 'q'"),
-    "truncated.npz": (lambda d, r: _good_npz(d, r)[:300], "truncated or corrupt"),
-    "array.npz": (lambda d, r: b"\x93NUMPY" + b"\x01\x00" + b"x" * 100, "a .npy array"),
-    "junk.npz": (lambda d, r: r.bytes(500), "not an NPZ archive"),
-    "objects.npz": (lambda d, r: _npz_bytes(d, t=np.ones(2), q=np.array([{}, 1], object),
-        conventions=np.array("spinax trajectory v2")), "holds Python objects"),
-    "text q.npz": (lambda d, r: _npz_bytes(d, t=np.ones(2), q=np.array(["a", "b"]),
-        conventions=np.array("spinax trajectory v2")), "holds <U1, not numbers"),
-    "empty.npz": (b"", "not an NPZ archive"),
-}  # fmt: skip
-
-
 @pytest.mark.parametrize("name", sorted(BAD_FILES))
 def test_unreadable_files_raise_one_line_naming_file_and_problem(tmp_path, rng, name):
-    content, problem = BAD_FILES[name]
-    path = tmp_path / name
-    path.write_bytes(content(tmp_path, rng) if callable(content) else content)
+    path, problem = BAD_FILES[name](tmp_path, rng)
     with pytest.raises(ValueError) as caught:
         io.load_trajectory(path)
     message = str(caught.value)
@@ -118,7 +86,7 @@ def test_npy_saved_by_numpy_and_renamed(tmp_path):
 
 
 def test_truncated_member_is_reported(tmp_path, rng):
-    data = bytearray(_good_npz(tmp_path, rng))
+    data = bytearray(good_npz(tmp_path, rng))
     offset = data.find(b"\x93NUMPY", data.find(b"q.npy"))  # flip a byte inside q's data
     data[offset + 200] ^= 0xFF
     (tmp_path / "bitflip.npz").write_bytes(bytes(data))

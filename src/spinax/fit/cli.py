@@ -8,7 +8,10 @@ optionally plots observed against fitted quaternion components.
 """
 
 import argparse
+import contextlib
 import sys
+import threading
+import time
 
 import jax
 import jax.numpy as jnp
@@ -70,6 +73,43 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--plot", metavar="PNG", help="write observed vs fitted orientations")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     return parser
+
+
+def _bodies_first(raw: dict) -> dict:
+    """``load_trajectory``'s time-first arrays ``(T, N, k)`` as ``Observations`` takes them,
+    ``(N, T, k)``."""
+    return {k: np.moveaxis(v, 0, 1) if v.ndim == 3 else v for k, v in raw.items()}
+
+
+@contextlib.contextmanager
+def _heartbeat(enabled: bool, first: float = 5.0, every: float = 15.0):
+    """Print ``still fitting (N s)`` on stderr after ``first`` seconds and then every ``every``
+    seconds until the block ends, so compiling and the polish (no progress bar) are not
+    silent; through ``tqdm.write`` when tqdm is installed, so a running bar stays intact."""
+    if not enabled:
+        yield
+        return
+    try:
+        from tqdm import tqdm
+
+        write = lambda line: tqdm.write(line, file=sys.stderr)
+    except ImportError:
+        write = lambda line: print(line, file=sys.stderr, flush=True)
+    done, start = threading.Event(), time.monotonic()
+
+    def beat():
+        wait = first
+        while not done.wait(wait):
+            write(f"spinax fit: still fitting ({time.monotonic() - start:.0f} s)")
+            wait = every
+
+    thread = threading.Thread(target=beat, daemon=True)
+    thread.start()
+    try:
+        yield
+    finally:
+        done.set()
+        thread.join()
 
 
 def _initial_omega(t: np.ndarray, q: np.ndarray) -> np.ndarray:
@@ -141,18 +181,31 @@ def main(argv: list[str] | None = None) -> int:
     from ..io import load_trajectory
 
     try:
-        raw = load_trajectory(args.file)
+        raw = _bodies_first(load_trajectory(args.file))
         omega = raw.get("omega") if args.omega_noise is not None else None
         data = Observations(raw["t"], raw["q"], omega)
         model = _model(args, data, raw)
-    except (OSError, ValueError) as error:
-        print(f"spinax fit: {error}", file=sys.stderr)
+    except OSError as error:
+        print(f"spinax fit: {args.file}: {error.strerror or error}", file=sys.stderr)
+        return 1
+    except ValueError as error:  # load_trajectory's messages start with the file's name
+        where = "" if str(error).startswith(str(args.file)) else f"{args.file}: "
+        print(f"spinax fit: {where}{str(error).splitlines()[0]}", file=sys.stderr)
         return 1
     noise = None if args.noise is None else float(np.deg2rad(args.noise))
     loss = Loss()
     if omega is not None and noise is not None:
-        loss = Loss(omega_weight=(noise / args.omega_noise) ** 2)
-    result = fit(model, data, loss=loss, steps=args.steps, noise=noise, progress=not args.quiet)
+        loss = Loss(omega_weight=float((noise / args.omega_noise) ** 2))
+    if not args.quiet:
+        bodies = int(np.prod(data.batch_shape))
+        print(
+            f"spinax fit: {args.file}: {bodies} bod{'y' if bodies == 1 else 'ies'} × "
+            f"{data.t.shape[-1]} observations: {args.steps} Adam steps, then the "
+            "Levenberg-Marquardt polish (each compiles first)",
+            file=sys.stderr,
+        )
+    with _heartbeat(enabled=not args.quiet):
+        result = fit(model, data, loss=loss, steps=args.steps, noise=noise, progress=not args.quiet)
 
     diagnostics = result.diagnostics
     n = int(np.prod(data.batch_shape))
