@@ -43,6 +43,8 @@ def _checked(
     path: Path, key: str, from_scene: bool, roots: tuple[Path, ...], problem: str | None
 ) -> Path:
     where = _where(key, from_scene)
+    if problem is None and "\0" in str(path):
+        problem = f"{str(path)!r} contains a NUL character"
     if problem is None and from_scene:
         resolved = path.resolve()
         if not any(resolved.is_relative_to(root) for root in roots):
