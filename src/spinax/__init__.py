@@ -16,7 +16,9 @@ _SUBMODULES = (
     "fit",
     "io",
     "matrix",
+    "plot",
     "quaternion",
+    "scenes",
     "solvers",
     "special",
 )

@@ -26,9 +26,11 @@ saves = 201               # evenly spaced saved times (or ts = [...])
 [solver]
 name = "auto"             # auto: exact when a closed form exists; or e.g. "RKMK4", "Tsit5"
 # dt = 0.01               # fixed steps; without dt the step is adaptive (rtol, atol)
+# max_steps = 100000      # an adaptive run stops with an error after this many steps
 
-[output]
-path = "bricks.npz"       # .npz or .csv; optional extxyz = "bricks.xyz" for OVITO
+[output]                  # inside this file's directory or the working directory
+path = "bricks.npz"       # .npz or .csv; optional extxyz = "bricks.xyz" for OVITO,
+# vtk = "bricks-frames"   # and a directory of VTK files for ParaView
 """
 
 _FLIP_OMEGA = [[2.0, 0.01, 0.01], [0.01, 2.0, 0.01], [0.01, 0.01, 2.0]]
