@@ -35,40 +35,28 @@ class Outputs:
         return [p for p in (self.trajectory, self.extxyz, self.vtk) if p is not None]
 
 
-def _where(key: str, from_scene: bool) -> str:
-    return f"scene field 'output.{key}'" if from_scene else _FLAGS[key]
-
-
-def _checked(
-    path: Path, key: str, from_scene: bool, roots: tuple[Path, ...], problem: str | None
-) -> Path:
-    where = _where(key, from_scene)
-    if problem is None and "\0" in str(path):
-        problem = f"{str(path)!r} contains a NUL character"
-    if problem is None and from_scene:
-        resolved = path.resolve()
-        if not any(resolved.is_relative_to(root) for root in roots):
-            problem = (
-                f"{str(path)!r} is outside the scene file's directory and the working "
-                f"directory (give {_FLAGS[key]} on the command line to write there)"
-            )
-    if problem is None:
-        if key == "vtk":
-            exists = path.is_dir()
-            if path.exists() and not exists:
-                problem = f"{str(path)!r} exists and is not a directory"
-        else:
-            exists = False
-            if path.is_dir():
-                problem = f"{str(path)!r} is a directory"
-        parent = path if exists else path.parent
-        if problem is None and not parent.is_dir():
-            problem = f"directory {str(parent)!r} does not exist"
-        elif problem is None and not os.access(parent, os.W_OK | os.X_OK):
-            problem = f"cannot write in directory {str(parent)!r}"
-    if problem is not None:
-        raise OutputError(f"{where}: {problem}")
-    return path
+def _problem(path: Path, key: str, from_scene: bool, roots: tuple[Path, ...]) -> str | None:
+    """Why ``path`` cannot be the output ``key``, or ``None``."""
+    shown = repr(str(path))
+    if problem := suffix_problem(str(path), key):
+        return problem
+    if "\0" in str(path):
+        return f"{shown} contains a NUL character"
+    if from_scene and not any(path.resolve().is_relative_to(root) for root in roots):
+        return (
+            f"{shown} is outside the scene file's directory and the working directory (give "
+            f"{_FLAGS[key]} on the command line to write there)"
+        )
+    if key == "vtk" and path.exists() and not path.is_dir():
+        return f"{shown} exists and is not a directory"
+    if key != "vtk" and path.is_dir():
+        return f"{shown} is a directory"
+    directory = path if key == "vtk" and path.is_dir() else path.parent
+    if not directory.is_dir():
+        return f"directory {str(directory)!r} does not exist"
+    if not os.access(directory, os.W_OK | os.X_OK):
+        return f"cannot write in directory {str(directory)!r}"
+    return None
 
 
 def plan_outputs(scene: Scene, scene_file: Path | None, **flags: str | None) -> Outputs:
@@ -85,9 +73,11 @@ def plan_outputs(scene: Scene, scene_file: Path | None, **flags: str | None) -> 
         if flag is None and field is None:
             continue
         value, from_scene = (field, True) if flag is None else (flag, False)
-        if not value:
-            raise OutputError(f"{_where(key, from_scene)}: an empty path")
-        chosen[key] = _checked(Path(value), key, from_scene, roots, suffix_problem(value, key))
+        problem = "an empty path" if not value else _problem(Path(value), key, from_scene, roots)
+        if problem is not None:
+            where = f"scene field 'output.{key}'" if from_scene else _FLAGS[key]
+            raise OutputError(f"{where}: {problem}")
+        chosen[key] = Path(value)
     resolved = [p.resolve() for p in chosen.values()]
     if len(set(resolved)) != len(resolved):
         raise OutputError(f"two outputs are the same path: {sorted(map(str, chosen.values()))}")

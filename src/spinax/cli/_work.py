@@ -3,8 +3,8 @@
 A fixed-step run takes ``ceil((t1 − t0) / dt)`` steps of every body; an adaptive one at most
 ``solver.max_steps``. On a 2-core AMD EPYC (AVX2) a batched RKMK4 step costs about 10 µs plus
 0.3 µs per body (measured: 3 bodies × 2e5 steps in 1.8 s, 300 bodies × 2e5 steps in 17 s), so
-the limits below are a quarter of an hour to hours there. The outputs are estimated from the
-saved values: 8 bytes each in NPZ, about 24 characters each as text.
+either limit below is 5 to 20 minutes or more there, and a "long" run a few seconds. The
+outputs are estimated from the saved values: 8 bytes each in NPZ, about 24 characters as text.
 """
 
 import functools
@@ -54,7 +54,7 @@ class Work:
         ):
             return (
                 f"{self.describe()}: past the limit of {STEP_LIMIT:.0e} steps or "
-                f"{BODY_STEP_LIMIT:.0e} body-steps (hours); use a larger solver.dt, or "
+                f"{BODY_STEP_LIMIT:.0e} body-steps (many minutes); use a larger solver.dt, or "
                 "--force to run it anyway"
             )
         if self.output_bytes > BYTE_LIMIT:
