@@ -4,7 +4,9 @@ Reads ``t, q0..q3`` (and optionally ``ω``) from CSV or NPZ (``spinax.io.load_tr
 the chosen inertia model together with the unknown initial state (orientation correction and
 angular velocity, started from the first sample and a finite difference or the first measured
 ω), prints the fitted parameters with standard errors and the identifiability report, and
-optionally plots observed against fitted quaternion components.
+optionally plots observed against fitted quaternion components. A file it cannot read is one
+line on stderr naming the file and the problem, exit status 1; while it compiles and polishes
+(no progress bar) it prints a line every 15 s.
 """
 
 import argparse
@@ -71,7 +73,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--steps", type=int, default=100, help="Adam steps before the polish")
     parser.add_argument("--plot", metavar="PNG", help="write observed vs fitted orientations")
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar or messages")
     return parser
 
 
