@@ -63,13 +63,15 @@ def no_run(monkeypatch):
 def test_help_loads_no_jax():
     code = (
         "import sys; from spinax.cli import main; main(['--help']); main(['simulate', '--help']);"
-        "print([m for m in ('jax', 'diffrax', 'equinox', 'optax') if m in sys.modules])"
+        "print([m for m in ('jax', 'diffrax', 'equinox', 'optax') if m in sys.modules]);"
+        "import spinax; from spinax import RigidBody;"  # names and subpackages load on use
+        "print(spinax.fast.__name__, spinax.models.State.__name__, RigidBody.__name__)"
     )
     env = {**os.environ, "PYTHONPATH": SRC}
     start = time.perf_counter()
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
     assert done.returncode == 0, done.stderr
-    assert done.stdout.splitlines()[-1] == "[]"
+    assert done.stdout.splitlines()[-2:] == ["[]", "spinax.fast State RigidBody"]
     assert "simulate SCENE" in done.stdout and "--vtk DIR" in done.stdout
     assert time.perf_counter() - start < 20  # the real figure, ~0.1 s, is in the README
 

@@ -1,8 +1,8 @@
 """spinax: batched, accurate, differentiable rigid-body rotation in JAX.
 
-Names are imported on first use (PEP 562), so ``import spinax`` and the ``spinax`` command's
-``--help`` do not load JAX; ``spinax.integrate``, ``from spinax import RigidBody`` and
-``spinax.quaternion`` work as usual.
+Names and subpackages are imported on first use (PEP 562), so ``import spinax`` and the
+``spinax`` command's ``--help`` do not load JAX; ``spinax.integrate``, ``from spinax import
+RigidBody``, ``spinax.quaternion`` and ``spinax.fast`` work as usual.
 """
 
 import importlib
@@ -54,12 +54,17 @@ __all__ = ["__version__", *_SUBMODULES, *_NAMES]
 
 
 def __getattr__(name: str):
-    if name in _SUBMODULES:
-        value = importlib.import_module(f".{name}", __name__)
-    elif name in _NAMES:
+    if name in _NAMES:
         value = getattr(importlib.import_module(_NAMES[name], __name__), name)
-    else:
+    elif name.startswith("__"):
         raise AttributeError(f"module 'spinax' has no attribute {name!r}")
+    else:  # any subpackage: the public ones above, spinax.fast, spinax.bench, spinax.models ...
+        try:
+            value = importlib.import_module(f".{name}", __name__)
+        except ModuleNotFoundError as error:
+            if error.name != f"{__name__}.{name}":
+                raise  # a dependency of the module is missing: say which
+            raise AttributeError(f"module 'spinax' has no attribute {name!r}") from None
     globals()[name] = value  # later look-ups skip this function
     return value
 
