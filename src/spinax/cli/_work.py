@@ -89,7 +89,7 @@ def estimate(scene: Scene, outputs) -> Work:
 
 def progress_meter(work: Work, quiet: bool):
     """A diffrax progress meter (on stderr) for a run that may be long, else ``None`` (a meter
-    makes ``integrate`` step through ``diffeqsolve``, so short runs keep the fast path)."""
+    adds a host callback to the time loop, so short runs go without)."""
     import diffrax as dfx
 
     if quiet or not (work.long or work.steps is None):
