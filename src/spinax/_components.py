@@ -96,6 +96,47 @@ def rotate_inverse(q: Quat, v: Vec) -> Vec:
     return rotate(conjugate(q), v)
 
 
+# π/2 as a 33-bit head (so that n·head is exact for |n| < 2²⁰) and the rest (Cody & Waite,
+# "Software Manual for the Elementary Functions", 1980): r = x − n π/2 to ~1e-27 absolute.
+_PI_2_HEAD = 1.5707963267341256
+_PI_2_TAIL = 6.077100506506192e-11
+# Taylor coefficients of (sin r − r)/r³ and (cos r − 1)/r² in z = r², exact to 1e-19 on |r| ≤ π/4.
+_SIN = tuple((-1) ** k / math.factorial(2 * k + 1) for k in range(1, 9))
+_COS = tuple((-1) ** k / math.factorial(2 * k) for k in range(1, 10))
+
+
+def _horner(z: Array, coefficients: tuple[float, ...]) -> Array:
+    acc = coefficients[-1]
+    for c in coefficients[-2::-1]:
+        acc = c + z * acc
+    return acc
+
+
+def sincos(x: Array) -> tuple[Array, Array]:
+    """``(sin x, cos x)`` by arithmetic that XLA vectorises (1 ulp absolute in float64).
+
+    XLA:CPU calls scalar libm for float64 ``sin``/``cos``; NO_SQUISH needs five pairs per body
+    and step, which then dominate its cost. Here: reduction to ``r ∈ [−π/4, π/4]`` with
+    ``x = n π/2 + r`` (valid for ``|x| < 2²⁰``, far beyond a rotation per sub-step), Taylor
+    polynomials in ``r²``, and the quadrant ``n mod 4`` by selects. Gradients are those of the
+    polynomials (``cos``, ``−sin`` to round-off). Other dtypes keep ``jnp.sin``/``jnp.cos``,
+    which XLA already vectorises.
+    """
+    if x.dtype != jnp.float64:
+        return jnp.sin(x), jnp.cos(x)
+    n = jnp.round(x * (2 / math.pi))
+    r = (x - n * _PI_2_HEAD) - n * _PI_2_TAIL
+    z = r * r
+    s = r + r * z * _horner(z, _SIN)
+    c = 1 + z * _horner(z, _COS)
+    # n mod 4 in floating point (exact for |n| < 2⁵³): a float → int64 conversion has no
+    # AVX2 instruction and would make XLA:CPU scalarise the whole fused loop
+    quadrant = n - 4 * jnp.floor(n / 4)
+    sin = jnp.where(quadrant == 0, s, jnp.where(quadrant == 1, c, jnp.where(quadrant == 2, -s, -c)))
+    cos = jnp.where(quadrant == 0, c, jnp.where(quadrant == 1, -s, jnp.where(quadrant == 2, -c, s)))
+    return sin, cos
+
+
 def sinc_half(theta_sq: ArrayLike) -> Array:
     """``sin(θ/2)/θ`` as a function of ``θ²``, with its Taylor series near 0.
 
@@ -105,7 +146,8 @@ def sinc_half(theta_sq: ArrayLike) -> Array:
     theta_sq = jnp.asarray(theta_sq)
     small = theta_sq < 1e-4
     theta = jnp.sqrt(jnp.where(small, 1, theta_sq))
-    return jnp.where(small, 0.5 - theta_sq / 48 + theta_sq**2 / 3840, jnp.sin(theta / 2) / theta)
+    sin_half = sincos(theta / 2)[0]
+    return jnp.where(small, 0.5 - theta_sq / 48 + theta_sq**2 / 3840, sin_half / theta)
 
 
 def exp(r: Vec) -> Quat:
@@ -117,9 +159,10 @@ def exp(r: Vec) -> Quat:
     theta_sq = dot(r, r)
     small = theta_sq < 1e-4
     theta = jnp.sqrt(jnp.where(small, 1, theta_sq))
-    cos_half = jnp.where(small, 1 - theta_sq / 8 + theta_sq**2 / 384, jnp.cos(theta / 2))
-    s = sinc_half(theta_sq)
-    return (cos_half, *(s * x for x in r))
+    sin_half, cos_half = sincos(theta / 2)
+    cos_half = jnp.where(small, 1 - theta_sq / 8 + theta_sq**2 / 384, cos_half)
+    sinc = jnp.where(small, 0.5 - theta_sq / 48 + theta_sq**2 / 3840, sin_half / theta)
+    return (cos_half, *(sinc * x for x in r))
 
 
 def log(q: Quat) -> Vec:
@@ -157,42 +200,3 @@ def normalise(q: Quat) -> Quat:
     """
     r = lax.rsqrt(dot(q, q))
     return tuple(x * r for x in q)
-
-
-# π/2 as a 33-bit head (so that n·head is exact for |n| < 2²⁰) and the rest (Cody & Waite,
-# "Software Manual for the Elementary Functions", 1980): r = x − n π/2 to ~1e-27 absolute.
-_PI_2_HEAD = 1.5707963267341256
-_PI_2_TAIL = 6.077100506506192e-11
-# Taylor coefficients of (sin r − r)/r³ and (cos r − 1)/r² in z = r², exact to 1e-19 on |r| ≤ π/4.
-_SIN = tuple((-1) ** k / math.factorial(2 * k + 1) for k in range(1, 9))
-_COS = tuple((-1) ** k / math.factorial(2 * k) for k in range(1, 10))
-
-
-def _horner(z: Array, coefficients: tuple[float, ...]) -> Array:
-    acc = coefficients[-1]
-    for c in coefficients[-2::-1]:
-        acc = c + z * acc
-    return acc
-
-
-def sincos(x: Array) -> tuple[Array, Array]:
-    """``(sin x, cos x)`` by arithmetic that XLA vectorises (1 ulp absolute in float64).
-
-    XLA:CPU calls scalar libm for float64 ``sin``/``cos``; NO_SQUISH needs five pairs per body
-    and step, which then dominate its cost. Here: reduction to ``r ∈ [−π/4, π/4]`` with
-    ``x = n π/2 + r`` (valid for ``|x| < 2²⁰``, far beyond a rotation per sub-step), Taylor
-    polynomials in ``r²``, and the quadrant ``n mod 4`` by selects. Gradients are those of the
-    polynomials (``cos``, ``−sin`` to round-off). Other dtypes keep ``jnp.sin``/``jnp.cos``,
-    which XLA already vectorises.
-    """
-    if x.dtype != jnp.float64:
-        return jnp.sin(x), jnp.cos(x)
-    n = jnp.round(x * (2 / math.pi))
-    r = (x - n * _PI_2_HEAD) - n * _PI_2_TAIL
-    z = r * r
-    s = r + r * z * _horner(z, _SIN)
-    c = 1 + z * _horner(z, _COS)
-    quadrant = n.astype(jnp.int64) & 3
-    sin = jnp.where(quadrant == 0, s, jnp.where(quadrant == 1, c, jnp.where(quadrant == 2, -s, -c)))
-    cos = jnp.where(quadrant == 0, c, jnp.where(quadrant == 1, -s, jnp.where(quadrant == 2, -c, s)))
-    return sin, cos
