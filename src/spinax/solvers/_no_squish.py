@@ -1,6 +1,7 @@
 """NO_SQUISH: the symplectic splitting of Miller et al. (2002), the MD standard."""
 
 import equinox as eqx
+import jax.numpy as jnp
 from jaxtyping import Array, Float
 
 from .._components import Quat, Vec, conjugate, multiply, rotate, sincos, unstack
@@ -37,10 +38,16 @@ def free_rotor(
     Args:
         inverse: ``(1/I1, 1/I2, 1/I3)``.
     """
+    # XLA:CPU compiles each output of a step into its own loop and copies cheap producers into
+    # every loop that needs them, so each of the seven outputs would recompute all five
+    # (sin, cos) pairs. It does not copy divisions: dividing by a one known only at run time
+    # keeps each pair computed once (2x on the throughput scene, docs/benchmarks.md).
+    safe = jnp.where(h == 0, 1, h)
+    one = safe / safe
     for _ in range(substeps):
         for k, fraction in _SEQUENCE:
             zeta = (h * (fraction / (2 * substeps))) * momentum[k] * inverse[k]
-            sin, cos = sincos(zeta)
+            sin, cos = (x / one for x in sincos(zeta))
             q = tuple(cos * a + sin * b for a, b in zip(q, _times_axis(q, k), strict=True))
             sin_2, cos_2 = 2 * sin * cos, cos * cos - sin * sin
             i, j = (k + 1) % 3, (k + 2) % 3
