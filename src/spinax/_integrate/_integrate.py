@@ -59,8 +59,9 @@ def integrate(
     fixed steps (``ConstantStepSize``), no ``dt0`` means ``PIDController(rtol=atol=1e-8)``
     (``1e-5`` in float32). Quaternion runs step a ``spinax.ComponentState`` (one array per
     component: the layout every spinax solver expects, and the fastest on CPU); the state is
-    converted once at entry and at each save. ``max_steps="auto"`` (the default) is the step
-    count for a fixed step with concrete times, else 4096.
+    converted once at entry and at each save. ``max_steps="auto"`` (the default) covers the step
+    count of a fixed step with concrete times (rounded up to a power of two, at least 4096),
+    else it is 4096.
 
     **Batches.** A state with leading axes ``(N,)`` (any batch shape, shared by the body's
     parameters by broadcasting) is stepped as one batched state in one compiled call: fixed-step
@@ -168,8 +169,11 @@ def _exact(body, state0, t0, t1, saveat, args, method) -> dfx.Solution:
 
 
 def _fixed_step_count(t0, t1, dt0, controller) -> int:
-    """``max_steps`` for ``"auto"``: the number of fixed steps (plus one for rounding) when the
-    step is fixed and the times are concrete numbers, else diffrax's usual 4096."""
+    """``max_steps`` for ``"auto"``: at least the number of fixed steps (plus one for rounding)
+    when the step is fixed and the times are concrete numbers, else diffrax's usual 4096.
+
+    Rounded up to a power of two: ``max_steps`` is static, so every new value compiles anew,
+    and runs over nearby step counts should share one program."""
     fixed = controller is None or isinstance(controller, dfx.ConstantStepSize)
     try:
         span, step = float(t1) - float(t0), float(dt0)
@@ -177,7 +181,8 @@ def _fixed_step_count(t0, t1, dt0, controller) -> int:
         return 4096
     if not fixed or not (math.isfinite(span) and math.isfinite(step)) or step == 0:
         return 4096
-    return max(4096, math.ceil(abs(span / step) * (1 + 1e-12)) + 1)
+    steps = math.ceil(abs(span / step) * (1 + 1e-12)) + 1
+    return max(4096, 1 << (steps - 1).bit_length())
 
 
 def _decoded(saveat: dfx.SaveAt, rep: AbstractRepresentation) -> dfx.SaveAt:
