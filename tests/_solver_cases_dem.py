@@ -5,7 +5,7 @@ norm_preserving)``. A declared order is an ``int`` when it is the same on every 
 or a dict by problem (``"free"``, ``"heavy_top"``, ``"driven"``) when it differs: several DEM
 schemes freeze the torque over a step or advance the angular momentum by forward Euler, so they
 are of higher order on a torque-free body than under an orientation- or time-dependent torque
-(the reasons are in each solver's docstring; integrators.md §4). ``norm_preserving`` means
+(the reasons are in each solver's docstring). ``norm_preserving`` means
 ``|q| = 1`` to round-off after every step, by construction (exponentials, Cayley) or by the
 scheme's own renormalisation.
 """

@@ -80,7 +80,7 @@ def test_work_precision_tiny(tmp_path, one_solver):
 
 
 def test_largest_stable_step_of_rk4_under_damping():
-    # RK4's real-axis stability limit is γh = 2.785 (integrators.md §7.5)
+    # RK4's real-axis stability limit is γh = 2.785 (docs/derivations.md §2)
     body = spinax.RigidBody(
         spinax.PrincipalMoments(jnp.asarray([1.0, 2.0, 3.0])), spinax.ProportionalDamping(10.0)
     )

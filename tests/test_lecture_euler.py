@@ -1,4 +1,4 @@
-"""The lecture's Euler-angle examples (DESIGN.md worked examples 2, 3 and 4), with its numbers.
+"""The lecture's Euler-angle examples (docs/lecture.md, examples 2, 3 and 4), with its numbers.
 
 The lecture writes frame transformations: ``R^30 = R^32 R^21 R^10`` takes frame-0 (global)
 components to frame-3 (body) components, so it is the transpose of spinax's active ``R^GB``.

@@ -1,6 +1,6 @@
 """Hand-written numba loops of the fast path's schemes: the compiled-code yardstick.
 
-Blocked as performance.md found fastest: bodies in blocks of ``BLOCK`` (parallel over blocks),
+Blocked, as measured fastest (docs/benchmarks.md): bodies in blocks of ``BLOCK`` (parallel over blocks),
 the time loop outside the bodies of a block, so the innermost loop runs over bodies with unit
 stride and vectorises (``fastmath``). 512-bit vectors need ``NUMBA_CPU_FEATURES`` set before
 numba loads (``enable_wide_vectors``). numba is an optional benchmark dependency.

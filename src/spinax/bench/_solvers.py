@@ -5,7 +5,7 @@ import diffrax as dfx
 from .. import solvers
 from ..solvers import Renormalise
 
-# Torque (force-field) evaluations per step, the dominant cost in DEM/MD (integrators.md §9);
+# Torque (force-field) evaluations per step, the dominant cost in DEM and MD codes;
 # splittings reuse the closing kick's torque (first same as last).
 _TORQUES = {
     "RK4": 4,

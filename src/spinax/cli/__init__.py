@@ -92,7 +92,7 @@ def _parser() -> argparse.ArgumentParser:
         "lecture",
         prog="spinax lecture",
         help="the lecture's worked examples",
-        description="Print the results of the lecture's eight worked examples (DESIGN.md), "
+        description="Print the results of the lecture's eight worked examples (docs/lecture.md), "
         "computed with spinax, including the quaternion-rate erratum of example 7.",
     )
     for name, help_text in (("bench", "speed vs accuracy benchmarks"), ("fit", "fit inertia")):

@@ -15,7 +15,7 @@ def euler_equations(
     """Angular acceleration ``ω̇^B = I⁻¹ (T^B − ω^B × I ω^B)``, everything in the body frame.
 
     For principal moments this is the component form of Euler (1765), e.g.
-    ``ω̇_x = [T_x + ω_y ω_z (I_yy − I_zz)] / I_xx`` and cyclic (DESIGN.md, worked example 8).
+    ``ω̇_x = [T_x + ω_y ω_z (I_yy − I_zz)] / I_xx`` and cyclic (docs/lecture.md, example 8).
 
     Args:
         inertia: the body-frame inertia model.

@@ -14,7 +14,7 @@ def damped(gamma: float = 50.0, n: int = 1, seed: int = 1) -> Scene:
     ``ω^B ∈ [−2π, 2π]³``, ``t ∈ [0, 0.2]`` (γ t = 10).
 
     Explicit methods are stable only for ``γ h`` below their real-axis limit (2.785 for RK4, 2
-    for one-torque DEM schemes; integrators.md §7.5). Reference: exact, the free motion at
+    for one-torque DEM schemes; docs/derivations.md §2). Reference: exact, the free motion at
     ``s = (1 − e^{−γt})/γ`` with ``ω`` scaled by ``e^{−γt}`` (``spinax.exact.damped_motion``).
     """
     body = RigidBody(

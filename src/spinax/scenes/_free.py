@@ -14,7 +14,7 @@ _TORQUE_FREE = "torque-free: spinax.exact.free_motion solves it in closed form, 
 
 def free_asymmetric(n: int = 1, seed: int = 0) -> Scene:
     """``n`` free bodies with ``I = (1, 2, 3)``, random q0, ``ω^B`` uniform in ``[−2π, 2π]³``,
-    ``t ∈ [0, 10]`` (performance.md's throughput scene; integrators.md §7.2).
+    ``t ∈ [0, 10]`` (the throughput scene of ``spinax.bench``).
 
     Reference: the exact solution (Jacobi elliptic functions, ``spinax.exact.free_motion``),
     ~1e-11 accurate; ``reference(t)`` takes a scalar t or times ``(T,)``.
@@ -36,7 +36,7 @@ def dzhanibekov() -> Scene:
 
     ``ω`` starts next to the intermediate axis, just off the separatrix (``Δ2 = G² − 2 T I2 ≈
     1.7e-5``), so ``ω2`` flips sign every few tens of seconds, at times exponentially
-    sensitive to the energy error of the method (integrators.md §7.3). Reference: exact.
+    sensitive to the energy error of the method (Ashbaugh, Chicone & Cushman, J. Dyn. Diff. Eq. 3, 67 (1991)). Reference: exact.
     """
     moments = jnp.asarray(_MOMENTS)
     body = RigidBody(PrincipalMoments(moments))
