@@ -99,7 +99,7 @@ def test_lecture_prints_the_worked_examples(capsys):
         "R^BG = R.T = [[0, 1, 0], [0, 0, 1], [1, 0, 0]]",  # examples 1 and 3
         "v^G = [0, 0, 1]",
         "from_matrix gives [-45, 45, -45] degrees",  # example 2
-        "gimbal lock at ξ = 90°: True",  # example 4
+        "gimbal lock at ξ = 60°: False, at ξ = 90°: True",  # example 4
         "q = [0.7071, 0, 0.7071, 0]",  # example 5
         "v' = [0, 0, -1]",
         "R = [[0, 0, 1], [0, 1, 0], [-1, 0, 0]]",

@@ -158,7 +158,7 @@ def test_from_quaternion_and_from_matrix_match_scipy(seq, rng):
     for angles in (from_q, from_r):
         # Random rotations are far from gimbal lock (min distance here ~1e-2), so the angles are
         # unique up to 2π; the matrices agree as well.
-        assert np.asarray(euler.gimbal_lock(expected, seq)).min() > 1e-4
+        assert np.asarray(euler.gimbal_lock_distance(expected, seq)).min() > 1e-4
         np.testing.assert_allclose(angle_difference(angles, expected), 0, atol=1e-12)
         np.testing.assert_allclose(euler.to_matrix(angles, seq), rotation.as_matrix(), atol=1e-12)
         # scipy's ranges: first and third in (−π, π], middle in [−π/2, π/2] or [0, π].
@@ -213,7 +213,7 @@ def test_gimbal_lock_distance_is_det_of_rate_matrix(seq, rng):
     # E assembled column by column from rates_to_omega on unit rates.
     unit = np.broadcast_to(np.eye(3)[:, None, :], (3, N, 3))
     e = np.stack([np.asarray(euler.rates_to_omega(angles, unit[j], seq)) for j in range(3)], -1)
-    distance = np.asarray(euler.gimbal_lock(angles, seq))
+    distance = np.asarray(euler.gimbal_lock_distance(angles, seq))
     np.testing.assert_allclose(distance, np.abs(np.linalg.det(e)), atol=1e-15)
     middle = angles[:, 1]
     np.testing.assert_allclose(
@@ -223,6 +223,30 @@ def test_gimbal_lock_distance_is_det_of_rate_matrix(seq, rng):
     locked = np.asarray(euler.gimbal_lock(angles, seq, tol=0.1))
     assert locked.dtype == bool
     np.testing.assert_array_equal(locked, distance <= 0.1)
+
+
+def test_gimbal_lock_is_a_boolean_false_away_from_the_pole():
+    """The lecture's ξ = 0°, 60°, 80° are not locked; ±90° is, in float64 and float32."""
+    xi = np.array([0.0, 60.0, 80.0, 90.0, -90.0]) * np.pi / 180
+    angles = np.stack([np.full(5, 0.3), xi, np.full(5, 0.2)], -1)
+    for dtype in (np.float64, np.float32):
+        locked = np.asarray(euler.gimbal_lock(angles.astype(dtype), "1-2-3"))
+        assert locked.dtype == bool
+        np.testing.assert_array_equal(locked, [False, False, False, True, True])
+    assert euler.GIMBAL_LOCK_TOL == 1e-7
+
+
+@pytest.mark.parametrize("seq", ["XYZ", "zxz"])
+def test_gimbal_lock_default_tolerance_is_scipys(seq, rng):
+    """Locked exactly where scipy's as_euler warns "Gimbal lock detected" (1e-7 rad)."""
+    for offset, expected in ((0.5e-7, True), (2e-7, False)):
+        angles = lock_angles(rng, seq, offset, n=4)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            Rotation.from_euler(seq, angles).as_euler(seq)
+        warned = any("Gimbal lock" in str(w.message) for w in caught)
+        assert warned == expected
+        np.testing.assert_array_equal(euler.gimbal_lock(angles, seq), expected)
 
 
 # --------------------------------------------------------------------------------------------
@@ -245,7 +269,7 @@ def test_rates_to_omega_matches_finite_differences_of_scipy(seq, rng):
 @pytest.mark.parametrize("seq", CONVENTIONS)
 def test_omega_to_rates_inverts_rates_to_omega_away_from_the_pole(seq, rng):
     angles, rates = random_angles(rng), rng.normal(size=(N, 3))
-    far = np.asarray(euler.gimbal_lock(angles, seq)) > 0.05
+    far = np.asarray(euler.gimbal_lock_distance(angles, seq)) > 0.05
     omega = euler.rates_to_omega(angles, rates, seq)
     back = np.asarray(euler.omega_to_rates(angles, omega, seq))
     np.testing.assert_allclose(back[far], rates[far], rtol=1e-12, atol=1e-12)
@@ -353,7 +377,7 @@ def test_gradients_away_from_gimbal_lock(seq, rng):
     vector = rng.normal(size=(N, 3))
     check_gradients(lambda a, r: euler.rates_to_omega(a, r, seq), angles, vector)
     check_gradients(lambda a, w: euler.omega_to_rates(a, w, seq), angles, vector)
-    check_gradients(lambda a: euler.gimbal_lock(a, seq), angles)
+    check_gradients(lambda a: euler.gimbal_lock_distance(a, seq), angles)
     # from_matrix is differentiable along SO(3): d/dt at R exp(t [u]×) against differences.
     u, h = rng.normal(size=(N, 3)), 1e-6
     tangent = rotation.as_matrix() @ skew(u)
@@ -412,7 +436,7 @@ def test_jit_and_vmap_match_eager_without_retracing_and_isolate_bad_elements(rng
             jax.vmap(lambda q: euler.from_quaternion(q, seq))(q),
             euler.rates_to_omega(angles, rates, seq),
             euler.omega_to_rates(angles, rates, seq),
-            euler.gimbal_lock(angles, seq),
+            euler.gimbal_lock_distance(angles, seq),
         ]
 
     for _ in range(2):
@@ -450,7 +474,7 @@ def test_float32(seq, rng):
         euler.from_quaternion(q, seq),
         euler.rates_to_omega(angles, rates, seq),
         euler.omega_to_rates(angles, rates, seq),
-        euler.gimbal_lock(angles, seq),
+        euler.gimbal_lock_distance(angles, seq),
     ]
     assert all(x.dtype == jnp.float32 for x in outputs)
     np.testing.assert_allclose(matrix, reference.as_matrix(), atol=1e-6)
@@ -497,6 +521,7 @@ def test_unknown_sequence_is_a_value_error_naming_it(seq):
         lambda: euler.from_quaternion(jnp.array([1.0, 0, 0, 0]), seq),
         lambda: euler.rates_to_omega(jnp.zeros(3), jnp.zeros(3), seq),
         lambda: euler.omega_to_rates(jnp.zeros(3), jnp.zeros(3), seq),
+        lambda: euler.gimbal_lock_distance(jnp.zeros(3), seq),
         lambda: euler.gimbal_lock(jnp.zeros(3), seq),
         lambda: jax.jit(euler.to_matrix, static_argnames="seq")(
             jnp.zeros(3), seq=seq
@@ -526,7 +551,7 @@ def test_wrong_shapes_are_value_errors():
     with pytest.raises(ValueError, match=r"omega must have shape"):
         euler.omega_to_rates(jnp.zeros(3), jnp.zeros(2), "XYZ")
     with pytest.raises(ValueError, match=r"angles must have shape"):
-        euler.gimbal_lock(jnp.float64(0.0), "XYZ")
+        euler.gimbal_lock_distance(jnp.float64(0.0), "XYZ")
 
 
 def test_bad_values_raise_when_concrete(rng):
@@ -563,7 +588,7 @@ def test_round_trips_over_batch_shapes(seq, shape, seed):
     np.testing.assert_allclose(sign * back, q, atol=1e-12)
     rates = rng.normal(size=(*shape, 3))
     omega = euler.rates_to_omega(angles, rates, seq)
-    far = np.asarray(euler.gimbal_lock(angles, seq)) > 1e-3
+    far = np.asarray(euler.gimbal_lock_distance(angles, seq)) > 1e-3
     again = np.asarray(euler.omega_to_rates(angles, omega, seq))
     assert omega.shape == again.shape == (*shape, 3)
     np.testing.assert_allclose(again[far], rates[far], rtol=1e-9, atol=1e-9)

@@ -104,10 +104,13 @@ def test_example_4_euler_rates(rng):
 
 def test_example_4_gimbal_lock_at_xi_plus_minus_90_degrees():
     """The inverse is singular at ξ = ±π/2: det E = cos ξ vanishes, η̇ and λ̇ blow up."""
-    np.testing.assert_allclose(euler.gimbal_lock(np.array([0.3, 0.5, 0.2]), "1-2-3"), np.cos(0.5))
+    np.testing.assert_allclose(
+        euler.gimbal_lock_distance(np.array([0.3, 0.5, 0.2]), "1-2-3"), np.cos(0.5)
+    )
     for xi in (np.pi / 2, -np.pi / 2):
         at_lock = np.array([0.3, xi, 0.2])
-        assert float(euler.gimbal_lock(at_lock, "1-2-3")) < 1e-16
+        assert float(euler.gimbal_lock_distance(at_lock, "1-2-3")) < 1e-16
+        assert bool(euler.gimbal_lock(at_lock, "1-2-3"))
         rates = np.asarray(euler.omega_to_rates(at_lock, np.array([1.0, 0.0, 0.0]), "1-2-3"))
         assert np.all(np.abs(rates[[0, 2]]) > 1e15)
         # ξ̇ = sλ ω_x + cλ ω_y stays finite (the lecture's middle row has no 1/cξ).

@@ -45,7 +45,7 @@ def test_euler_angles_fail_through_gimbal_lock_while_quaternions_stay_accurate()
     """
     state0 = spinax.State(jnp.array([1.0, 0.0, 0.0, 0.0]), jnp.array([0.002, 1.0, 0.0]))
     truth = _closed_form(state0)
-    lock = spinax.euler.gimbal_lock(spinax.euler.from_quaternion(truth, "XYZ"), "XYZ")
+    lock = spinax.euler.gimbal_lock_distance(spinax.euler.from_quaternion(truth, "XYZ"), "XYZ")
     assert float(jnp.min(lock)) < 0.05  # the run really passes (close to) the lock
     euler = np.asarray(analysis.orientation_error(_run(state0, "euler:XYZ").ys, truth))
     quat = np.asarray(

@@ -66,7 +66,7 @@ def omega_to_rates(
     rates are singular by design (the lecture: "the Euler angle formulation is not well posed for
     all Euler angles"): they come out huge where ``det E`` is round-off (~1e16 at
     ``θ2 = π/2`` in float64), ±inf or NaN where it is exactly 0 (``θ2 = 0``); never an
-    exception, also under ``jit``. :func:`gimbal_lock` tells how close the angles are.
+    exception, also under ``jit``. :func:`gimbal_lock_distance` tells how close the angles are.
 
     Args:
         angles: ``(*batch, 3)`` radians, in the order the sequence is written.
@@ -88,9 +88,12 @@ def omega_to_rates(
     return jnp.stack([dot(first, omega) / det, dot(c2, omega), dot(third, omega) / det], axis=-1)
 
 
-def gimbal_lock(
-    angles: Float[ArrayLike, "*batch 3"], seq: str, tol: float | None = None
-) -> Float[Array, "*batch"] | Bool[Array, "*batch"]:
+GIMBAL_LOCK_TOL = 1e-7
+"""Default ``tol`` of :func:`gimbal_lock`: scipy's ``Rotation.as_euler`` warns "Gimbal lock
+detected" when the middle angle is within 1e-7 rad of the pole, where ``|det E| ≈ 1e-7``."""
+
+
+def gimbal_lock_distance(angles: Float[ArrayLike, "*batch 3"], seq: str) -> Float[Array, "*batch"]:
     """How close Euler angles are to gimbal lock, as ``|det E|`` of the rate matrix.
 
     ``|det E| = |cos θ2|`` (Tait-Bryan: lock at θ2 = ±π/2) or ``|sin θ2|`` (proper Euler: lock at
@@ -100,15 +103,33 @@ def gimbal_lock(
     Args:
         angles: ``(*batch, 3)`` radians, in the order the sequence is written.
         seq: as in :func:`spinax.euler.to_matrix`.
-        tol: if given, return the boolean ``|det E| <= tol`` instead.
 
     Returns:
-        ``(*batch,)`` distance ``|det E|`` (float), or a boolean lock flag when ``tol`` is given.
+        ``(*batch,)`` distance ``|det E|``, in the dtype of ``angles``.
     """
     sequence = parse(seq)
     middle = check_last_axis(angles, 3, "angles")[..., 1]
-    distance = jnp.abs(jnp.sin(middle) if sequence.proper else jnp.cos(middle))
-    return distance if tol is None else distance <= tol
+    return jnp.abs(jnp.sin(middle) if sequence.proper else jnp.cos(middle))
+
+
+def gimbal_lock(
+    angles: Float[ArrayLike, "*batch 3"], seq: str, tol: float = GIMBAL_LOCK_TOL
+) -> Bool[Array, "*batch"]:
+    """Whether Euler angles are at gimbal lock: ``gimbal_lock_distance(angles, seq) <= tol``.
+
+    The default ``tol = 1e-7`` is scipy's: ``Rotation.as_euler`` warns "Gimbal lock detected"
+    within 1e-7 rad of the pole (``|det E| ≈`` the distance there). Pass a larger ``tol`` to
+    flag angles whose rates :func:`omega_to_rates` amplifies by more than ``1 / tol``.
+
+    Args:
+        angles: ``(*batch, 3)`` radians, in the order the sequence is written.
+        seq: as in :func:`spinax.euler.to_matrix`.
+        tol: the largest ``|det E|`` that counts as locked.
+
+    Returns:
+        ``(*batch,)`` boolean lock flags.
+    """
+    return gimbal_lock_distance(angles, seq) <= tol
 
 
 def _broadcast(a: Array, b: Array) -> tuple[Array, Array]:

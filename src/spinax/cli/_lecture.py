@@ -66,7 +66,7 @@ def examples() -> list[tuple[str, list[str]]]:
         jnp.array([[c(xi) * c(lam), s(lam), 0], [-c(xi) * s(lam), c(lam), 0], [s(xi), 0, 1]])
         @ rates
     )
-    at_pole = euler.gimbal_lock(jnp.array([0.3, jnp.pi / 2, 0.5]), "1-2-3")
+    locked = euler.gimbal_lock(jnp.array([[0.3, jnp.pi / 3, 0.5], [0.3, jnp.pi / 2, 0.5]]), "1-2-3")
     out.append(
         (
             "Euler 1-2-3 rates: ω^B = [[cξcλ, sλ, 0], [−cξsλ, cλ, 0], [sξ, 0, 1]] (η̇, ξ̇, λ̇)",
@@ -74,7 +74,7 @@ def examples() -> list[tuple[str, list[str]]]:
                 f"angles (0.3, 0.4, 0.5) rad, rates (1, 2, 3) rad/s: ω^B = "
                 f"{_fmt(euler.rates_to_omega(angles, rates, '1-2-3'))}",
                 f"the lecture's matrix gives {_fmt(by_hand)}",
-                f"gimbal lock at ξ = 90°: {bool(at_pole)}",
+                f"gimbal lock at ξ = 60°: {bool(locked[0])}, at ξ = 90°: {bool(locked[1])}",
             ],
         )
     )
