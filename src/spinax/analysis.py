@@ -14,6 +14,21 @@ from ._math import safe_norm
 from ._shapes import broadcast_batch, check_last_axis
 from .models import AbstractInertia, RigidBody, State
 
+__all__ = [
+    "angular_momentum",
+    "angular_momentum_global",
+    "angular_momentum_norm",
+    "kinetic_energy",
+    "orientation_error",
+    "quaternion_norm_error",
+    "relative_omega_error",
+]
+
+
+def __dir__() -> list[str]:
+    # The imported helpers (jax, jnp, shape checks) stay out of tab completion.
+    return sorted(__all__)
+
 
 def _inertia(inertia: AbstractInertia | RigidBody) -> AbstractInertia:
     if isinstance(inertia, RigidBody):

@@ -18,3 +18,16 @@ from ._euler.rates import gimbal_lock_distance as gimbal_lock_distance
 from ._euler.rates import omega_to_rates as omega_to_rates
 from ._euler.rates import rates_to_omega as rates_to_omega
 from ._euler.sequences import SEQUENCES as SEQUENCES
+
+__all__ = [
+    "GIMBAL_LOCK_TOL",
+    "SEQUENCES",
+    "from_matrix",
+    "from_quaternion",
+    "gimbal_lock",
+    "gimbal_lock_distance",
+    "omega_to_rates",
+    "rates_to_omega",
+    "to_matrix",
+    "to_quaternion",
+]

@@ -19,6 +19,21 @@ from . import quaternion
 from ._math import cross, det3, hat, rescale, safe_norm
 from ._shapes import broadcast_batch, check_last_axis, check_square, reject
 
+__all__ = [
+    "from_body_axes",
+    "from_quaternion",
+    "kinematics",
+    "orthonormality_error",
+    "orthonormalize",
+    "to_quaternion",
+]
+
+
+def __dir__() -> list[str]:
+    # The imported helpers (jax, jnp, shape checks) stay out of tab completion.
+    return sorted(__all__)
+
+
 # Scaled Newton converges quadratically: 6 steps reach round-off from condition numbers up to
 # 1e8 (tests/test_matrix.py), 8 leave a margin at ~50 flops a step.
 _NEWTON_STEPS = 8

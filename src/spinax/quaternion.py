@@ -30,6 +30,35 @@ from jaxtyping import Array, ArrayLike, Float, PRNGKeyArray
 from ._math import cross, det3, safe_norm, sinc_half, unit_and_norm
 from ._shapes import as_inexact, broadcast_batch, check_last_axis, check_square, reject
 
+__all__ = [
+    "angle_between",
+    "canonicalize",
+    "conjugate",
+    "from_axis_angle",
+    "from_matrix",
+    "from_rotvec",
+    "from_xyzw",
+    "identity",
+    "inverse",
+    "kinematics",
+    "multiply",
+    "norm",
+    "normalize",
+    "random",
+    "rotate",
+    "slerp",
+    "to_axis_angle",
+    "to_matrix",
+    "to_rotvec",
+    "to_xyzw",
+]
+
+
+def __dir__() -> list[str]:
+    # The imported helpers (jax, jnp, shape checks) stay out of tab completion.
+    return sorted(__all__)
+
+
 _ZERO = "is a zero quaternion"
 
 

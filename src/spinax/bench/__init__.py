@@ -6,3 +6,7 @@ same entry point for the ``spinax bench`` command. Benchmarks measure; tests che
 """
 
 from ._cli import main as main
+
+__all__ = [
+    "main",
+]

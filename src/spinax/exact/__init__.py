@@ -7,3 +7,9 @@
 from ._free import free_motion_principal as free_motion_principal
 from ._motion import damped_motion as damped_motion
 from ._motion import free_motion as free_motion
+
+__all__ = [
+    "damped_motion",
+    "free_motion",
+    "free_motion_principal",
+]

@@ -13,3 +13,9 @@ apply only when it is the outermost ``jit``; inside your own ``jax.jit`` pass th
 from ._integrate import CPU_COMPILER_OPTIONS as CPU_COMPILER_OPTIONS
 from ._integrate import METHODS as METHODS
 from ._integrate import integrate_fixed as integrate_fixed
+
+__all__ = [
+    "CPU_COMPILER_OPTIONS",
+    "METHODS",
+    "integrate_fixed",
+]

@@ -22,3 +22,24 @@ from ._parameterisation import AbstractInertiaParameterisation as AbstractInerti
 from ._parameterisation import PhysicalMoments as PhysicalMoments
 from ._parameterisation import PhysicalTensor as PhysicalTensor
 from ._parameterisation import PositiveMoments as PositiveMoments
+
+__all__ = [
+    "AbstractInertiaParameterisation",
+    "Diagnostics",
+    "FitResult",
+    "Identifiability",
+    "Loss",
+    "Model",
+    "Observations",
+    "PhysicalMoments",
+    "PhysicalTensor",
+    "PositiveMoments",
+    "Simulation",
+    "chordal_distance_squared",
+    "fit",
+    "geodesic_angle_squared",
+    "identifiability",
+    "omega_residual",
+    "orientation_residual",
+    "predict",
+]

@@ -18,3 +18,24 @@ from ._torque import NoTorque as NoTorque
 from ._torque import ProportionalDamping as ProportionalDamping
 from ._torque import TorqueFunction as TorqueFunction
 from ._torque import TorqueSum as TorqueSum
+
+__all__ = [
+    "AbstractDiagonalInertia",
+    "AbstractInertia",
+    "AbstractTorque",
+    "BodyTorque",
+    "Damping",
+    "GlobalTorque",
+    "Gravity",
+    "InertiaTensor",
+    "NoTorque",
+    "PrincipalMoments",
+    "ProportionalDamping",
+    "RigidBody",
+    "Sphere",
+    "State",
+    "SymmetricTop",
+    "TorqueFunction",
+    "TorqueSum",
+    "euler_equations",
+]

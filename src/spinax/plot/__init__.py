@@ -18,3 +18,12 @@ from ._charts import polhode as polhode
 from ._charts import stability as stability
 from ._charts import triads as triads
 from ._charts import work_precision as work_precision
+
+__all__ = [
+    "invariants",
+    "omega",
+    "polhode",
+    "stability",
+    "triads",
+    "work_precision",
+]

@@ -23,3 +23,16 @@ from ._registry import SCENES as SCENES
 from ._registry import scene as scene
 from ._scene import Scene as Scene
 from .del_valle import del_valle_cylinder as del_valle_cylinder
+
+__all__ = [
+    "LOCK_TIME",
+    "SCENES",
+    "Scene",
+    "damped",
+    "del_valle_cylinder",
+    "dzhanibekov",
+    "free_asymmetric",
+    "gimbal_lock",
+    "heavy_top",
+    "scene",
+]

@@ -28,3 +28,30 @@ from ._seelen import Seelen as Seelen
 from ._spiral import Spiral as Spiral
 from ._spiral import SpiralLeapfrog as SpiralLeapfrog
 from ._zhao_van_wachem import ZhaoVanWachem as ZhaoVanWachem
+
+__all__ = [
+    "RK4",
+    "RKMK4",
+    "RKMK32",
+    "AbstractRotationSolver",
+    "AbstractSplitting",
+    "Buss",
+    "CommutatorFree4",
+    "CrouchGrossman3",
+    "DampedSplitting",
+    "DirectEuler",
+    "ExactFreeSplitting",
+    "Fincham",
+    "FinchamYade",
+    "Johnson",
+    "LieEuler",
+    "NoSquish",
+    "NoSquish4",
+    "Omelyan",
+    "Richardson",
+    "Seelen",
+    "SlerpInterpolation",
+    "Spiral",
+    "SpiralLeapfrog",
+    "ZhaoVanWachem",
+]

@@ -12,3 +12,14 @@ from ._jacobi import ellipk as ellipk
 from ._legendre import ellipkinc as ellipkinc
 from ._legendre import ellippi as ellippi
 from ._legendre import ellippiinc as ellippiinc
+
+__all__ = [
+    "ellipj",
+    "ellipk",
+    "ellipkinc",
+    "ellippi",
+    "ellippiinc",
+    "elliprc",
+    "elliprf",
+    "elliprj",
+]
