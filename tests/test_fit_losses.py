@@ -1,5 +1,7 @@
 """spinax.fit losses (known values, sign invariance, safe gradients) and Observations validation."""
 
+import warnings
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -100,6 +102,18 @@ def test_loss_weights_mask_and_omega():
     expected = 2 * ((np.pi / 2) ** 2 + 0.5 * 9) / 4
     assert float(loss(q_hat, np.zeros((4, 3)), data)) == pytest.approx(expected, rel=1e-14)
     np.testing.assert_allclose(omega_residual([1.0, 2, 3], [0.5, 2, 1]), [0.5, 0, 2])
+
+
+def test_loss_takes_numpy_and_jax_scalars_without_a_static_array_warning():
+    """``(noise / omega_noise) ** 2`` from NumPy is a np.float64: it is stored as a float, so the
+    Loss hashes like ``Loss(omega_weight=0.5)`` (no retrace) and equinox does not warn."""
+    reference = Loss("geodesic", omega_weight=0.5)
+    for weight in (np.float64(0.5), np.float32(0.5), np.array(0.5), jnp.asarray(0.5)):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            loss = Loss("geodesic", omega_weight=weight)
+        assert type(loss.omega_weight) is float
+        assert loss == reference and hash(loss) == hash(reference)
 
 
 def test_loss_rejects_unknown_kind():

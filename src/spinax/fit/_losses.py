@@ -106,11 +106,12 @@ class Loss(eqx.Module):
 
     Attributes:
         orientation: ``"chordal"`` or ``"geodesic"`` (``orientation_residual``).
-        omega_weight: ``λ >= 0``.
+        omega_weight: ``λ >= 0``, a concrete number (any Python, NumPy or JAX scalar).
     """
 
     orientation: str = eqx.field(static=True, default="chordal")
-    omega_weight: float = eqx.field(static=True, default=1.0)
+    # A Python float (a NumPy or JAX scalar is converted): static, hashable, no warning.
+    omega_weight: float = eqx.field(static=True, default=1.0, converter=float)
 
     def __check_init__(self):
         if self.orientation not in ORIENTATION_LOSSES:
