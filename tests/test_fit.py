@@ -216,6 +216,30 @@ def test_physical_moments_recovery(scenes):
     )
 
 
+def test_a_fit_from_principal_moments_returns_a_valid_model_and_consistent_report(scenes):
+    """A plain ``PrincipalMoments`` start is fitted as ``PhysicalMoments`` (the triangle
+    inequalities hold for every parameter value), and torque-free data then report
+    "only the ratios", exactly as a ``PhysicalMoments`` start does, not "not meaningful"."""
+    guess = np.array([1.5, 2.0, 2.6])  # physical, and in the order of the true moments
+    model = _model(spinax.PrincipalMoments(guess), np.zeros(3), Q0, OMEGA0)
+    assert isinstance(model.inertia, PhysicalMoments)
+    np.testing.assert_allclose(model.inertia.diagonal(), guess, rtol=1e-14)
+    result = fit(model, Observations(T, scenes["q"][1]), steps=0, **DIRECT, **FIT)
+    fitted = np.asarray(result.model.inertia.diagonal())
+    assert isinstance(result.model.inertia, PhysicalMoments)
+    assert np.all(fitted > 0) and np.all(fitted.sum() - fitted > fitted)  # I_i + I_j > I_k
+    spinax.PrincipalMoments(fitted)  # a valid model: its own checks pass
+    np.testing.assert_allclose(fitted / fitted.sum(), MOMENTS / MOMENTS.sum(), rtol=1e-6)
+    summary = result.diagnostics.identifiability.summary()
+    assert "only the ratios" in summary and "not meaningful" not in summary
+    loose = _model(spinax.PrincipalMoments(guess, physical=False), np.zeros(3), Q0, OMEGA0)
+    assert isinstance(loose.inertia, PositiveMoments)
+    held = _model(spinax.Sphere(jnp.asarray(2.0)), np.zeros(3), Q0, OMEGA0, fit_inertia=False)
+    assert isinstance(held.inertia, spinax.Sphere)
+    with pytest.raises(ValueError, match=r"Model\.inertia: a fitted Sphere"):
+        _model(spinax.Sphere(jnp.asarray(2.0)), np.zeros(3), Q0, OMEGA0)
+
+
 def test_physical_tensor_recovery(scenes):
     start = PhysicalTensor.from_inertia(np.diag(np.diagonal(TENSOR) * OFF))
     model = _model(start, TORQUE, scenes["q0"][-1], OMEGA0)

@@ -5,6 +5,8 @@ NO_SQUISH, a tight Dopri8), then structure (no energy drift, conserved angular m
 reversibility, stability under stiff damping), then gradients through diffeqsolve.
 """
 
+import sys
+
 import diffrax as dfx
 import equinox as eqx
 import jax
@@ -22,6 +24,7 @@ MOMENTS = (1.0, 2.0, 3.0)
 FREE = make_body(MOMENTS, 0.0)
 HEAVY_TOP = make_body(MOMENTS, 1.0)
 DRIVEN = make_body(MOMENTS, 1.0, amplitude=0.5)
+JAX_MD_MISSING = "jax-md is not installed (pip install -e '.[jaxmd]') or does not import with jax"
 
 
 # Orientation-dependent, linear-damping and proportional-damping parts (DampedSplitting takes the
@@ -115,13 +118,19 @@ def test_global_angular_momentum_conserved_torque_free(solver):
     assert abs(float(jnp.linalg.norm(L1) - jnp.linalg.norm(L0))) < 1e-12
 
 
+def test_jax_md_cross_check_skips_with_a_reason_when_jax_md_is_absent(monkeypatch):
+    monkeypatch.setitem(sys.modules, "jax_md", None)  # what `import jax_md` sees uninstalled
+    with pytest.raises(pytest.skip.Exception, match=r"\[jaxmd\]"):
+        test_no_squish_matches_jax_md_nve_step()
+
+
 def test_no_squish_matches_jax_md_nve_step():
     """jax-md's rigid-body NVE (velocity Verlet + the same free rotor) on the same free bodies.
 
     jax-md casts dt to float32, so dt = 1/16 is exactly representable in both codes."""
     # jax-md computes at import time and inside its steps with implicit promotions.
     with jax.numpy_dtype_promotion("standard"), jax.numpy_rank_promotion("allow"):
-        pytest.importorskip("jax_md", reason="jax-md does not install or import with this jax")
+        pytest.importorskip("jax_md", reason=JAX_MD_MISSING)
         from jax_md import rigid_body, simulate, space
 
     moments = jnp.array([[1.0, 2.0, 3.0], [0.5, 0.7, 1.1]])

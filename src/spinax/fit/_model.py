@@ -19,6 +19,7 @@ from .. import quaternion
 from .._integrate import integrate
 from .._shapes import check_last_axis
 from ..models import AbstractInertia, AbstractTorque, NoTorque, RigidBody, State
+from ._parameterisation import parameterised
 
 
 class Model(eqx.Module):
@@ -29,7 +30,9 @@ class Model(eqx.Module):
 
     Attributes:
         inertia: the inertia; a parameterisation (``PositiveMoments``, ``PhysicalMoments``,
-            ``PhysicalTensor``) when it is fitted, any inertia model otherwise.
+            ``PhysicalTensor``) when it is fitted, so that every fitted value is a valid model
+            (a ``PrincipalMoments`` or ``InertiaTensor`` given is converted to one,
+            ``parameterised``); any inertia model otherwise.
         torque: the torque law; its array fields are the torque parameters.
         q0: the initial orientation guess ``q^GB`` at the first observation time, ``(*batch, 4)``.
         omega0: the initial body-frame angular velocity ``(*batch, 3)``.
@@ -70,7 +73,7 @@ class Model(eqx.Module):
         torque = NoTorque() if torque is None else torque
         if not isinstance(torque, AbstractTorque):
             raise ValueError(f"Model.torque must be a torque model; got {type(torque)}")
-        self.inertia = inertia
+        self.inertia = parameterised(inertia) if fit_inertia else inertia
         self.torque = torque
         self.q0 = check_last_axis(q0, 4, "Model.q0")
         self.omega0 = check_last_axis(omega0, 3, "Model.omega0")

@@ -269,3 +269,32 @@ class PhysicalTensor(AbstractInertiaParameterisation):
 
     def to_inertia(self) -> InertiaTensor:
         return InertiaTensor(self.tensor())
+
+
+def parameterised(inertia: AbstractInertia) -> AbstractInertiaParameterisation:
+    """The parameterisation a fit moves in place of a plain inertia model.
+
+    An optimiser that moved a ``PrincipalMoments``' moments directly could leave the valid set
+    (negative moments, a broken triangle inequality); moving raw parameters cannot. So
+    ``PrincipalMoments`` becomes ``PhysicalMoments`` (``physical=True``, the default) or
+    ``PositiveMoments`` (``physical=False``), and a physical ``InertiaTensor`` becomes
+    ``PhysicalTensor``, each at the same values. A parameterisation is returned unchanged.
+
+    Raises:
+        ValueError: for inertia models with no parameterisation of their own kind
+            (``Sphere``, ``SymmetricTop``, a non-physical ``InertiaTensor``), or a physical
+            one on the triangle-inequality boundary (a planar body), which the
+            parameterisations never reach.
+    """
+    if isinstance(inertia, AbstractInertiaParameterisation):
+        return inertia
+    if isinstance(inertia, PrincipalMoments):
+        kind = PhysicalMoments if inertia.physical else PositiveMoments
+        return kind.from_inertia(inertia)
+    if isinstance(inertia, InertiaTensor) and inertia.physical:
+        return PhysicalTensor.from_inertia(inertia)
+    raise ValueError(
+        f"Model.inertia: a fitted {type(inertia).__name__} has no parameterisation that keeps "
+        "it valid; pass PositiveMoments, PhysicalMoments or PhysicalTensor.from_inertia(guess), "
+        "or fit_inertia=False"
+    )
