@@ -3,6 +3,7 @@ missing matplotlib gives an ImportError that says how to install it."""
 
 import sys
 
+import jax
 import numpy as np
 import pytest
 
@@ -46,16 +47,35 @@ def test_invariants_relative_drift_worst_body():
     assert ax.get_yscale() == "log" and energy.get_color() == momentum.get_color()
 
 
+def _arrow_tip(arrow, x0):
+    """The vertex of an arrow farthest from its tail at ``(x0, 0)``."""
+    xy = arrow.get_xy()
+    return xy[np.argmax(np.hypot(xy[:, 0] - x0, xy[:, 1]))] - [x0, 0.0]
+
+
 def test_triads_draw_the_columns_of_R():
+    """Seen from above (elev 90°, azim −90°: screen right = global x, up = global y)."""
     q = spinax.quaternion.from_axis_angle(np.array([0.0, 0, 1]), np.array([0.0, np.pi / 2]))
-    ax = plot.triads(np.asarray(q), times=[0.0, 1.5], ax=_ax("3d"))
-    arrows = ax.collections
-    assert len(arrows) == 6
-    # The second triad is turned 90° about z: its body x axis points along global y.
-    tip, tail = np.asarray(arrows[3]._segments3d)[0]  # the shaft, drawn from tip to tail
-    np.testing.assert_allclose(tail, [2.5, 0, 0], atol=1e-12)
-    np.testing.assert_allclose(tip - tail, [0, 1, 0], atol=1e-12)
+    ax = plot.triads(np.asarray(q), times=[0.0, 1.5], ax=_ax(), elev=90.0, azim=-90.0)
+    arrows = {(round(a.get_xy()[:, 0].mean() / 2.5), a.get_facecolor()): a for a in ax.patches}
+    assert len(ax.patches) == 6
+    red = matplotlib.colors.to_rgba("tab:red")
+    # The second triad is turned 90° about z: its body x axis points along global y (up).
+    np.testing.assert_allclose(_arrow_tip(arrows[(1, red)], 2.5), [0, 1], atol=1e-12)
+    np.testing.assert_allclose(_arrow_tip(arrows[(0, red)], 0.0), [1, 0], atol=1e-12)
     assert [t.get_text() for t in ax.texts] == ["t = 0", "t = 1.5"]
+
+
+def test_triads_lie_within_the_axes_limits():
+    """No triad is clipped: every arrow of the first and last triads is inside the limits."""
+    q = spinax.quaternion.random(jax.random.key(3), (6,))
+    ax = plot.triads(np.asarray(q), times=np.linspace(0, 12, 6), ax=_ax())
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    points = np.concatenate([a.get_xy() for a in ax.patches])
+    assert len(ax.patches) == 18
+    assert np.all((points[:, 0] > x0) & (points[:, 0] < x1))
+    assert np.all((points[:, 1] > y0) & (points[:, 1] < y1))
+    assert all(y0 < t.get_position()[1] < y1 for t in ax.texts)
 
 
 def test_polhode_draws_unit_momentum_directions():
@@ -66,6 +86,17 @@ def test_polhode_draws_unit_momentum_directions():
     x, y, z = ax.get_lines()[0].get_data_3d()
     L = omega * moments
     np.testing.assert_allclose(np.stack([x, y, z], -1), L / np.linalg.norm(L, axis=-1)[:, None])
+    assert ax.get_xlabel() == "$L_x/|L|$" and ax.get_legend() is None  # mathtext; one body
+
+
+def test_polhode_has_a_legend_for_several_bodies():
+    omega = np.stack([np.cos(T), np.sin(T), np.full_like(T, 0.2)], axis=-1)
+    states = spinax.State(np.broadcast_to([1.0, 0, 0, 0], (11, 2, 4)), np.stack([omega] * 2, 1))
+    inertia = spinax.PrincipalMoments(np.array([1.0, 2.0, 3.0]))
+    ax = plot.polhode(states, inertia, ax=_ax("3d"))
+    assert [t.get_text() for t in ax.get_legend().get_texts()] == ["body 0", "body 1"]
+    ax = plot.polhode(states, inertia, ax=_ax("3d"), labels=["flip", "spin"])
+    assert [t.get_text() for t in ax.get_legend().get_texts()] == ["flip", "spin"]
 
 
 def test_work_precision_and_stability_are_log_log():

@@ -119,7 +119,7 @@ def _charts(out: Path, body, ts, exact, runs) -> list[Path]:
 
     figure = Figure(figsize=(11, 3.2), layout="constrained")
     picks = np.linspace(0, np.searchsorted(ts, 12.0), 6).astype(int)
-    ax = figure.add_subplot(projection="3d")
+    ax = figure.add_subplot()
     plot.triads(np.asarray(exact.q[picks, FLIPPER]), times=ts[picks], ax=ax)
     ax.set_title("body axes x (red), y (green), z (blue) of the flipping body")
     paths.append(out / "triads.png")
@@ -128,7 +128,7 @@ def _charts(out: Path, body, ts, exact, runs) -> list[Path]:
     figure = Figure(figsize=(5, 5), layout="constrained")
     ax = figure.add_subplot(projection="3d")
     plot.polhode(exact, body, ax=ax)
-    ax.set_title("polhodes: L^B/|L| on the body-frame sphere")
+    ax.set_title(r"polhodes: $L^B/|L|$ on the body-frame sphere")
     paths.append(out / "polhode.png")
     figure.savefig(paths[-1], dpi=110)
     return paths

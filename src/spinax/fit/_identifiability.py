@@ -42,7 +42,9 @@ class Identifiability(eqx.Module):
         standard_errors: their standard errors, ``(*batch, k)``.
         covariance: covariance of the free raw parameters, ``(*batch, p, p)``.
         singular_values: of the residual Jacobian ``J`` (scaled by ``1/σ``), descending.
-        rank: numerical rank of ``J`` (singular values above ``rtol`` times the largest).
+        rank: numerical rank of ``J`` with its columns scaled to unit norm (singular values
+            above ``rtol`` times the largest): the same for every parameterisation of the
+            same model.
         condition_number: ``s_max / s_min`` of ``J``.
         scale_sensitivity: ``|J v| / (|J|₂ |v|)`` along the inertia-scale direction ``v``.
         ratios_only: ``True`` where only the ratios of the inertia are identifiable; the
@@ -191,7 +193,13 @@ def _analyse(theta, unravel, fixed, r, jac, data, noise, rtol, scale_tolerance, 
         constraint = jnp.zeros_like(theta)
 
     singular = jnp.linalg.svd(jac, compute_uv=False)
-    rank = jnp.sum(singular > rtol * singular[0])
+    # The rank is that of J with unit columns: invariant under rescaling single parameters, so
+    # a log parameter near its boundary (PhysicalMoments' log s_k of a nearly planar body, whose
+    # column is ∝ s_k) is not mistaken for an unidentifiable one.
+    columns = jnp.linalg.norm(jac, axis=0)
+    balanced = jac / jnp.where(columns > 0, columns, 1)
+    balanced_singular = jnp.linalg.svd(balanced, compute_uv=False)
+    rank = jnp.sum(balanced_singular > rtol * balanced_singular[0])
     count = jnp.sum(data.mask) * (r.shape[0] // data.mask.shape[-1])
     if noise is None:
         sigma = jnp.sqrt(jnp.sum(r * r) / jnp.maximum(count - rank, 1).astype(r.dtype))
@@ -251,7 +259,8 @@ def identifiability(
             ``ε ~ N(0, σ² 1₃)``); ``None`` estimates it from the residuals.
         simulation: how predictions are integrated (default ``Simulation()``; forward mode
             is used for ``J``).
-        rtol: singular values of ``J`` below ``rtol`` times the largest count as zero.
+        rtol: singular values of the column-normalised ``J`` below ``rtol`` times the largest
+            count as zero.
         scale_tolerance: relative sensitivity along the inertia scale below which only
             ratios are reported as identifiable.
     """

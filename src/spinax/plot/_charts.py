@@ -75,31 +75,69 @@ def invariants(
     return ax
 
 
-def triads(q, *, times=None, ax: Any = None, spacing: float = 2.5) -> Any:
-    """The body axes ``e_x, e_y, e_z`` (red, green, blue; the columns of ``R^GB``) in 3D.
+def _view(elev: float, azim: float) -> np.ndarray:
+    """``(2, 3)``: the screen right and up directions of a camera at elevation ``elev`` and
+    azimuth ``azim`` (degrees, matplotlib's ``view_init`` convention), orthographic."""
+    e, a = np.deg2rad(elev), np.deg2rad(azim)
+    right = [-np.sin(a), np.cos(a), 0.0]
+    up = [-np.sin(e) * np.cos(a), -np.sin(e) * np.sin(a), np.cos(e)]
+    return np.array([right, up])
+
+
+def triads(
+    q,
+    *,
+    times=None,
+    ax: Any = None,
+    spacing: float = 2.5,
+    elev: float = 20.0,
+    azim: float = -80.0,
+) -> Any:
+    """The body axes ``e_x, e_y, e_z`` (red, green, blue; the columns of ``R^GB``), in a row.
+
+    Each triad is drawn in an orthographic view of the global frame (``elev``, ``azim`` as in
+    matplotlib's ``view_init``) on ordinary 2D axes, so a row of triads fills a wide figure
+    and none is clipped; the axis pointing away from the viewer is drawn first.
 
     Args:
         q: orientations ``q^GB`` of one body at K chosen times, ``(K, 4)``.
         times: the K times, written under each triad.
-        ax: 3D axes (default: a new figure).
-        spacing: distance between consecutive triads along the global x axis.
+        ax: 2D axes (default: a new figure).
+        spacing: distance between consecutive triads, in units of an axis' length.
+        elev, azim: the viewing direction, degrees.
     """
-    ax = axes(ax, projection="3d", figsize=(7.0, 3.5))
+    ax = axes(ax, figsize=(7.0, 2.0))
     R = np.asarray(quaternion.to_matrix(np.asarray(q)))
+    view = _view(elev, azim)
+    towards_viewer = np.cross(view[0], view[1])
     for k, frame in enumerate(R):
-        origin = np.array([k * spacing, 0.0, 0.0])
-        for j, colour in enumerate(_AXIS_COLOURS):
-            ax.quiver(*origin, *frame[:, j], color=colour, lw=1.5)
+        x0 = k * spacing
+        for j in np.argsort(towards_viewer @ frame):
+            dx, dy = view @ frame[:, j]
+            ax.arrow(
+                x0,
+                0.0,
+                dx,
+                dy,
+                color=_AXIS_COLOURS[j],
+                width=0.03,
+                head_width=0.14,
+                length_includes_head=True,
+            )
         if times is not None:
-            ax.text(origin[0], 0.0, -1.4, f"t = {float(np.asarray(times)[k]):.3g}", ha="center")
-    ax.set(xlim=(-1, (len(R) - 1) * spacing + 1), ylim=(-1, 1), zlim=(-1, 1))
-    ax.set_box_aspect(((len(R) - 1) * spacing + 2, 2, 2), zoom=1.6)
-    ax.view_init(elev=20, azim=-80)
+            ax.text(x0, -1.3, f"t = {float(np.asarray(times)[k]):.3g}", ha="center", va="top")
+    ax.set(xlim=(-1.2, (len(R) - 1) * spacing + 1.2), ylim=(-1.75, 1.2), aspect="equal")
     ax.set_axis_off()
     return ax
 
 
-def polhode(states: State, inertia: AbstractInertia | RigidBody, *, ax: Any = None) -> Any:
+def polhode(
+    states: State,
+    inertia: AbstractInertia | RigidBody,
+    *,
+    ax: Any = None,
+    labels: Sequence[str] | None = None,
+) -> Any:
     """The path of ``L^B / |L|`` on the body-frame unit sphere (the polhode family).
 
     Torque-free motion keeps ``L^B`` on the intersection of the momentum sphere and the energy
@@ -110,6 +148,8 @@ def polhode(states: State, inertia: AbstractInertia | RigidBody, *, ax: Any = No
         states: ``State`` with ``ω (T, 3)`` or ``(T, N, 3)`` (one curve per body).
         inertia: the bodies' inertia model or ``RigidBody``.
         ax: 3D axes (default: a new figure).
+        labels: one legend entry per body (default ``body 0``, ``body 1``, ...; no legend
+            for a single body).
     """
     ax = axes(ax, projection="3d", figsize=(5.0, 5.0))
     L = np.asarray(analysis.angular_momentum(states, inertia))
@@ -117,9 +157,13 @@ def polhode(states: State, inertia: AbstractInertia | RigidBody, *, ax: Any = No
     curves = L.reshape(L.shape[0], -1, 3)
     u, v = np.meshgrid(np.linspace(0, 2 * np.pi, 30), np.linspace(0, np.pi, 15))
     ax.plot_wireframe(np.cos(u) * np.sin(v), np.sin(u) * np.sin(v), np.cos(v), lw=0.2, color="0.7")
-    for n in range(curves.shape[1]):
-        ax.plot(*curves[:, n].T, lw=1.2)
-    ax.set(xlabel="L_x/|L|", ylabel="L_y/|L|", zlabel="L_z/|L|")
+    if labels is None:
+        labels = [f"body {n}" for n in range(curves.shape[1])]
+    for n, label in zip(range(curves.shape[1]), labels, strict=True):
+        ax.plot(*curves[:, n].T, lw=1.2, label=label)
+    if curves.shape[1] > 1:
+        ax.legend(loc="upper left", fontsize="small")
+    ax.set(xlabel=r"$L_x/|L|$", ylabel=r"$L_y/|L|$", zlabel=r"$L_z/|L|$")
     ax.set_box_aspect((1, 1, 1))
     return ax
 
