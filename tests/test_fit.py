@@ -240,6 +240,21 @@ def test_a_fit_from_principal_moments_returns_a_valid_model_and_consistent_repor
         _model(spinax.Sphere(jnp.asarray(2.0)), np.zeros(3), Q0, OMEGA0)
 
 
+def test_rank_of_a_nearly_planar_physical_body_counts_every_moment():
+    """I = (1, 2, 3 − 2e-9): PhysicalMoments' log s3 sits at log 1e-9, so its Jacobian column is
+    1e-9 times the others. The rank (of the column-normalised J) still counts it: torque-free
+    data give rank 2 of 3 and "only the ratios", as PositiveMoments does
+    (test_torque_free_determines_only_ratios), with no "not meaningful" warning."""
+    t = jnp.linspace(0.0, 2.0, 21)
+    simulation = Simulation(dfx.Heun(), dfx.ConstantStepSize(), dt0=0.05)
+    model = Model(PhysicalMoments.from_inertia([1.0, 2.0, 3.0 - 2e-9]), q0=Q0, omega0=OMEGA0)
+    data = Observations(t, predict(model, t, simulation).q)
+    report = identifiability(model, data, noise=0.01, simulation=simulation)
+    assert int(report.rank) == 2 and bool(report.ratios_only)
+    assert float(np.min(report.singular_values)) < 1e-6 * float(np.max(report.singular_values))
+    assert "not meaningful" not in report.summary()
+
+
 def test_physical_tensor_recovery(scenes):
     start = PhysicalTensor.from_inertia(np.diag(np.diagonal(TENSOR) * OFF))
     model = _model(start, TORQUE, scenes["q0"][-1], OMEGA0)

@@ -196,7 +196,7 @@ def _analyse(theta, unravel, fixed, r, jac, data, noise, rtol, scale_tolerance, 
     # The rank is that of J with unit columns: invariant under rescaling single parameters, so
     # a log parameter near its boundary (PhysicalMoments' log s_k of a nearly planar body, whose
     # column is ∝ s_k) is not mistaken for an unidentifiable one.
-    columns = jnp.linalg.norm(jac, axis=0)
+    columns = jnp.linalg.norm(jac, axis=0, keepdims=True)
     balanced = jac / jnp.where(columns > 0, columns, 1)
     balanced_singular = jnp.linalg.svd(balanced, compute_uv=False)
     rank = jnp.sum(balanced_singular > rtol * balanced_singular[0])
