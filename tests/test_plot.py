@@ -1,6 +1,7 @@
 """spinax.plot: each chart draws the numbers it is given (read back from the artists), and a
 missing matplotlib gives an ImportError that says how to install it."""
 
+import itertools
 import sys
 
 import jax
@@ -97,6 +98,24 @@ def test_polhode_has_a_legend_for_several_bodies():
     assert [t.get_text() for t in ax.get_legend().get_texts()] == ["body 0", "body 1"]
     ax = plot.polhode(states, inertia, ax=_ax("3d"), labels=["flip", "spin"])
     assert [t.get_text() for t in ax.get_legend().get_texts()] == ["flip", "spin"]
+
+
+def test_log_tick_labels_do_not_overlap_within_a_decade():
+    """Step sizes 0.025 … 0.2 (under a decade) on a 4.5-inch panel: 3, 4, 6 × 10⁻² collided."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    figure = Figure(figsize=(4.5, 4.0), layout="constrained")
+    FigureCanvasAgg(figure)
+    dts = np.array([0.2, 0.1, 0.05, 0.025])
+    ax = plot.stability({"RK4": (dts, dts**4)}, ax=figure.add_subplot())
+    figure.canvas.draw()
+    renderer = figure.canvas.get_renderer()
+    ticks = ax.xaxis.get_major_ticks() + ax.xaxis.get_minor_ticks()
+    lo, hi = ax.get_xlim()
+    shown = [t.label1 for t in ticks if t.label1.get_text() and lo <= t.get_loc() <= hi]
+    boxes = sorted((label.get_window_extent(renderer) for label in shown), key=lambda b: b.x0)
+    assert len(boxes) >= 3  # the axis is labelled more than once
+    assert all(a.x1 < b.x0 for a, b in itertools.pairwise(boxes))
 
 
 def test_work_precision_and_stability_are_log_log():

@@ -7,7 +7,7 @@ of ``spinax.integrate``'s ``sol.ys``).
 
 - ``omega``: ω(t) components, optionally against a reference (e.g. the exact solution).
 - ``invariants``: relative energy and |L| error over time (worst body of a batch).
-- ``triads``: the body axes at chosen times, in 3D.
+- ``triads``: the body axes at chosen times, a row of triads in an orthographic view.
 - ``polhode``: the angular momentum's path on the body-frame unit sphere.
 - ``work_precision`` and ``stability``: log-log charts of error against cost or step size.
 """

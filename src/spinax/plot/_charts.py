@@ -170,8 +170,14 @@ def polhode(
 
 def _loglog(curves: Mapping[str, Sequence], ax: Any, xlabel: str, ylabel: str, title) -> Any:
     ax = axes(ax)
+    from matplotlib import ticker  # installed: axes() has made the axes
+
     for name, (x, y) in curves.items():
         ax.loglog(np.asarray(x), np.asarray(y), marker="o", ms=3, label=name)
+    for axis in (ax.xaxis, ax.yaxis):
+        # Within a decade, label 2× and 5× only: all eight minor labels would overlap.
+        axis.set_minor_locator(ticker.LogLocator(subs=(2.0, 5.0)))
+        axis.set_minor_formatter(ticker.LogFormatterSciNotation(minor_thresholds=(1, 1)))
     ax.set(xlabel=xlabel, ylabel=ylabel, title=title)
     ax.grid(True, which="both", lw=0.3)
     ax.legend(loc="best", fontsize="small")
