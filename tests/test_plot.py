@@ -88,6 +88,7 @@ def test_polhode_draws_unit_momentum_directions():
     L = omega * moments
     np.testing.assert_allclose(np.stack([x, y, z], -1), L / np.linalg.norm(L, axis=-1)[:, None])
     assert ax.get_xlabel() == "$L_x/|L|$" and ax.get_legend() is None  # mathtext; one body
+    assert list(ax.get_zticks()) == [-1, 0, 1]
 
 
 def test_polhode_has_a_legend_for_several_bodies():

@@ -163,7 +163,9 @@ def polhode(
         ax.plot(*curves[:, n].T, lw=1.2, label=label)
     if curves.shape[1] > 1:
         ax.legend(loc="upper left", fontsize="small")
+    unit = [-1, 0, 1]  # on a unit sphere three ticks per axis suffice, and do not collide
     ax.set(xlabel=r"$L_x/|L|$", ylabel=r"$L_y/|L|$", zlabel=r"$L_z/|L|$")
+    ax.set(xticks=unit, yticks=unit, zticks=unit)
     ax.set_box_aspect((1, 1, 1))
     return ax
 
