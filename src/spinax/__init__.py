@@ -11,11 +11,14 @@ __version__ = "0.1.0"
 
 _SUBMODULES = (
     "analysis",
+    "bench",
+    "dynamics",
     "euler",
     "exact",
     "fit",
     "io",
     "matrix",
+    "models",
     "plot",
     "quaternion",
     "scenes",
