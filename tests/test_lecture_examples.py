@@ -1,4 +1,4 @@
-"""The lecture's worked examples 1, 5, 6 and 7 (docs/lecture.md), with the numbers the lecture states.
+"""The lecture's worked examples 1, 5, 6 and 7 (docs/lecture.md), with the numbers it states.
 
 Examples 2-4 (Euler angles) are in the Euler-angle tests, example 8 with Euler's equations.
 """

@@ -300,9 +300,7 @@ def test_gradients_finite_from_the_identity_at_rest_with_equal_moments(case):
     @jax.jit
     def final(moments, omega0):
         body = spinax.RigidBody(spinax.PrincipalMoments(moments), spinax.NoTorque())
-        y = _steps(
-            solver, body, spinax.State(quaternion.identity(), omega0), jnp.asarray(0.1), 3
-        )
+        y = _steps(solver, body, spinax.State(quaternion.identity(), omega0), jnp.asarray(0.1), 3)
         return jnp.sum(y.q * jnp.array([0.1, 0.2, 0.3, 0.4])) + jnp.sum(y.omega)
 
     grads = jax.grad(final, argnums=(0, 1))(jnp.full(3, 2.0), jnp.zeros(3))

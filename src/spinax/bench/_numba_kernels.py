@@ -1,9 +1,10 @@
-"""Hand-written numba loops of the fast path's schemes: the compiled-code yardstick.
+"""Hand-written numba loops of RK4 and NO_SQUISH: the compiled-code yardstick.
 
-Blocked, as measured fastest (docs/benchmarks.md): bodies in blocks of ``BLOCK`` (parallel over blocks),
-the time loop outside the bodies of a block, so the innermost loop runs over bodies with unit
-stride and vectorises (``fastmath``). 512-bit vectors need ``NUMBA_CPU_FEATURES`` set before
-numba loads (``enable_wide_vectors``). numba is an optional benchmark dependency.
+Blocked, as measured fastest (docs/benchmarks.md): bodies in blocks of ``BLOCK`` (parallel
+over blocks), the time loop outside the bodies of a block, so the innermost loop runs over
+bodies with unit stride and vectorises (``fastmath``). 512-bit vectors need
+``NUMBA_CPU_FEATURES`` set before numba loads (``enable_wide_vectors``). numba is an
+optional benchmark dependency.
 """
 
 import functools

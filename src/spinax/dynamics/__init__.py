@@ -7,6 +7,7 @@ from ._term import RigidBodyTerm as RigidBodyTerm
 from ._vector_field import vector_field as vector_field
 
 __all__ = [
+    "BodyQuery",
     "DampingTerm",
     "RigidBodyTerm",
     "imex_terms",

@@ -36,7 +36,8 @@ def dzhanibekov() -> Scene:
 
     ``ω`` starts next to the intermediate axis, just off the separatrix (``Δ2 = G² − 2 T I2 ≈
     1.7e-5``), so ``ω2`` flips sign every few tens of seconds, at times exponentially
-    sensitive to the energy error of the method (Ashbaugh, Chicone & Cushman, J. Dyn. Diff. Eq. 3, 67 (1991)). Reference: exact.
+    sensitive to the energy error of the method (Ashbaugh, Chicone & Cushman, J. Dyn. Differ.
+    Equ. 3, 67 (1991)). Reference: exact.
     """
     moments = jnp.asarray(_MOMENTS)
     body = RigidBody(PrincipalMoments(moments))

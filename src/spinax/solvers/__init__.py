@@ -49,6 +49,7 @@ __all__ = [
     "NoSquish",
     "NoSquish4",
     "Omelyan",
+    "Renormalise",
     "Richardson",
     "Seelen",
     "SlerpInterpolation",
