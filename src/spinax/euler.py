@@ -12,6 +12,8 @@ from ._euler.conversions import from_matrix as from_matrix
 from ._euler.conversions import from_quaternion as from_quaternion
 from ._euler.conversions import to_matrix as to_matrix
 from ._euler.conversions import to_quaternion as to_quaternion
+from ._euler.davenport import from_davenport as from_davenport
+from ._euler.davenport import to_davenport as to_davenport
 from ._euler.rates import gimbal_lock as gimbal_lock
 from ._euler.rates import omega_to_rates as omega_to_rates
 from ._euler.rates import rates_to_omega as rates_to_omega

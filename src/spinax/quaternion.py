@@ -27,7 +27,11 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float, PRNGKeyArray
 
+from ._align_vectors import align_vectors as align_vectors
 from ._math import cross, det3, safe_norm, sinc_half, unit_and_norm
+from ._mrp import from_mrp as from_mrp
+from ._mrp import to_mrp as to_mrp
+from ._quaternion_mean import mean as mean
 from ._shapes import as_inexact, broadcast_batch, check_last_axis, check_square, reject
 
 _ZERO = "is a zero quaternion"

@@ -1,0 +1,153 @@
+"""Davenport angles: rotations about three arbitrary axes, consecutive axes perpendicular.
+
+Euler angles are the special case of coordinate axes. With unit axes ``n1, n2, n3`` and
+angles ``(θ1, θ2, θ3)``, the intrinsic (``order="i"``) rotation is
+``q = q(n1, θ1) ⊗ q(n2, θ2) ⊗ q(n3, θ3)`` and the extrinsic (``order="e"``) one
+``q(n3, θ3) ⊗ q(n2, θ2) ⊗ q(n1, θ1)``, as scipy's ``Rotation.from_davenport``. Any rotation has
+such angles exactly when ``n1 ⊥ n2`` and ``n2 ⊥ n3`` (Davenport 1973).
+
+Sources: P. B. Davenport, "Rotations about nonorthogonal axes", AIAA J. 11 (1973) 853;
+M. D. Shuster, F. L. Markley, "Generalization of the Euler angles", J. Astronaut. Sci. 51
+(2003) 123; the conversion from a quaternion is the general form of E. Bernardes,
+S. Viollet, PLoS ONE 17(11): e0276302 (2022), as in scipy.
+"""
+
+import jax.numpy as jnp
+from jaxtyping import Array, ArrayLike, Float
+
+from .. import quaternion as _quaternion
+from .._math import cross, safe_norm, unit_and_norm
+from .._shapes import as_inexact, broadcast_batch, check_last_axis, reject
+from .conversions import _LOCK_ULPS, _wrap
+
+# Consecutive axes count as perpendicular when |n_i · n_{i+1}| <= this (scipy's tolerance).
+_ORTHOGONALITY_TOL = 1e-7
+
+
+def parse_order(order: str) -> bool:
+    """``True`` for an extrinsic order (``"e"``, ``"extrinsic"``), ``False`` for intrinsic."""
+    if order in ("e", "extrinsic"):
+        return True
+    if order in ("i", "intrinsic"):
+        return False
+    raise ValueError(f"order must be 'e'/'extrinsic' or 'i'/'intrinsic'; got {order!r}")
+
+
+def from_davenport(
+    axes: Float[ArrayLike, "*batch n 3"], order: str, angles: Float[ArrayLike, "*batch n"]
+) -> Float[Array, "*batch 4"]:
+    """Unit quaternion (scalar first) of rotations by ``angles`` about ``n = 1, 2 or 3`` axes.
+
+    Args:
+        axes: ``(n, 3)`` or ``(*batch, n, 3)`` (``(3,)`` for one axis); normalised here, and
+            consecutive axes must be perpendicular.
+        order: ``"i"``/``"intrinsic"`` (about the rotating axes) or ``"e"``/``"extrinsic"``.
+        angles: ``(*batch, n)`` radians, in the order of ``axes`` (a scalar for one axis).
+
+    Returns:
+        ``(*batch, 4)``; the product of the elementary rotations of the module docstring.
+
+    Raises:
+        ValueError: a bad order, more than 3 axes, mismatched shapes; a zero axis or
+            consecutive axes that are not perpendicular (when concrete; NaN under ``jit``).
+    """
+    extrinsic = parse_order(order)
+    axes = check_last_axis(axes, 3, "axes")
+    axes = axes[None] if axes.ndim == 1 else axes
+    angles = as_inexact(angles)
+    angles = angles[None] if angles.ndim == 0 else angles
+    count = axes.shape[-2]
+    if not 1 <= count <= 3:
+        raise ValueError(f"axes must hold 1, 2 or 3 axes; got shape {axes.shape}")
+    if angles.shape[-1] != count:
+        raise ValueError(
+            f"angles must have {count} entries on the last axis, one per axis; "
+            f"got shape {angles.shape}"
+        )
+    units, bad = _units(axes)
+    q = _quaternion.identity()
+    for i in range(count):
+        angle, axis = broadcast_batch((angles[..., i : i + 1], 1), (units[..., i, :], 1))
+        step = _quaternion.from_rotvec(angle * axis)
+        q = _quaternion.multiply(step, q) if extrinsic else _quaternion.multiply(q, step)
+    q, bad = broadcast_batch((q, 1), (bad, 0))
+    return reject(q, bad, _BAD_AXES)
+
+
+def to_davenport(
+    q: Float[ArrayLike, "*batch 4"], axes: Float[ArrayLike, "*batch 3 3"], order: str
+) -> Float[Array, "*batch 3"]:
+    """Davenport angles of quaternions about three axes, with scipy's ranges and lock choice.
+
+    The axes are first turned into a Euler-like frame (Bernardes & Viollet's general form):
+    with ``λ = atan2(n3 · (n1 × n2), n3 · n1)`` the rotation by λ about ``n2`` maps ``n3``
+    onto ``n1``, after which the angles follow from one quaternion product and two ``atan2``
+    (no matrices, no trigonometric inverses of clipped values). Ranges: the first and third
+    angles in (−π, π], the middle one in ``[−λ, π − λ]`` (negated where ``λ < 0``, as scipy).
+    At gimbal lock (the middle angle at
+    either end) the third angle is 0 and the first carries the rotation, as in
+    :func:`spinax.euler.from_quaternion` (same 64-ulp lock band, no warning; values and
+    gradients finite there).
+
+    Args:
+        q: ``(*batch, 4)`` scalar first, need not be unit; a zero ``q`` is an error.
+        axes: ``(3, 3)`` or ``(*batch, 3, 3)``, rows ``n1, n2, n3``; normalised here; ``n1 ⊥ n2``
+            and ``n2 ⊥ n3`` (else ``ValueError`` when concrete, NaN under ``jit``).
+        order: ``"i"``/``"intrinsic"`` or ``"e"``/``"extrinsic"``.
+
+    Returns:
+        ``(*batch, 3)`` radians, in the order of ``axes``.
+    """
+    extrinsic = parse_order(order)
+    q = check_last_axis(q, 4, "q")
+    axes = check_last_axis(axes, 3, "axes")
+    if axes.ndim < 2 or axes.shape[-2] != 3:
+        raise ValueError(f"axes must have shape (..., 3, 3); got shape {axes.shape}")
+    units, bad_axes = _units(axes)
+    unit, zero = _quaternion._normalize(q)
+    unit, units, zero, bad_axes = broadcast_batch((unit, 1), (units, 2), (zero, 0), (bad_axes, 0))
+    # The algorithm is written for extrinsic axes; an intrinsic sequence is the reverse.
+    n1, n2, n3 = (units[..., k, :] for k in ((0, 1, 2) if extrinsic else (2, 1, 0)))
+    n12 = cross(n1, n2)
+    lam = jnp.atan2(_dot(n3, n12), _dot(n3, n1))
+    # Flip n2 to make λ >= 0 (the angle set scipy's as_euler also picks), undone at the end.
+    flipped = lam < 0
+    n2 = jnp.where(flipped[..., None], -n2, n2)
+    n12 = jnp.where(flipped[..., None], -n12, n12)
+    lam = jnp.abs(lam)
+    turned = _quaternion.multiply(_quaternion.from_rotvec(lam[..., None] * n2), unit)
+    a, vec = turned[..., 0], turned[..., 1:]
+    b, c, d = _dot(vec, n1), _dot(vec, n2), _dot(vec, n12)
+    middle = 2 * jnp.atan2(safe_norm(jnp.stack([c, d], -1)), safe_norm(jnp.stack([a, b], -1)))
+    band = _LOCK_ULPS * jnp.finfo(middle.dtype).eps
+    at_zero, at_pi = middle <= band, middle >= jnp.pi - band
+    locked = at_zero | at_pi
+    # The double where: atan2's gradient at (0, 0) is NaN, and that half angle is unused there.
+    half_sum = jnp.atan2(jnp.where(at_pi, 0, b), jnp.where(at_pi, 1, a))
+    half_diff = jnp.atan2(jnp.where(at_zero, 0, d), jnp.where(at_zero, 1, c))
+    first = jnp.where(
+        locked,
+        jnp.where(at_zero, 2 * half_sum, (-2 if extrinsic else 2) * half_diff),
+        half_sum - half_diff if extrinsic else half_sum + half_diff,
+    )
+    third = jnp.where(locked, 0, half_sum + half_diff if extrinsic else half_sum - half_diff)
+    middle = middle - lam
+    middle = jnp.where(flipped, -middle, middle)
+    angles = jnp.stack([_wrap(first), _wrap(middle), _wrap(third)], axis=-1)
+    angles = reject(angles, zero, "q is a zero quaternion")
+    return reject(angles, bad_axes, _BAD_AXES)
+
+
+_BAD_AXES = "axes has a zero axis or consecutive axes that are not perpendicular"
+
+
+def _units(axes: Array) -> tuple[Array, Array]:
+    """Unit axes ``(..., n, 3)`` and where one is zero or two consecutive ones not perpendicular."""
+    units, _, zero = unit_and_norm(axes)
+    dots = jnp.abs(_dot(units[..., :-1, :], units[..., 1:, :]))
+    bad = jnp.any(zero, axis=-1) | jnp.any(dots > _ORTHOGONALITY_TOL, axis=-1)
+    return units, bad
+
+
+def _dot(a: Array, b: Array) -> Array:
+    return jnp.sum(a * b, axis=-1)
