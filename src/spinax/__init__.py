@@ -11,6 +11,8 @@ from . import solvers as solvers
 from . import special as special
 from ._integrate import integrate as integrate
 from ._renormalise import Renormalise as Renormalise
+from ._rotation import Rotation as Rotation
+from ._rotation import Slerp as Slerp
 from .dynamics import RigidBodyTerm as RigidBodyTerm
 from .dynamics import vector_field as vector_field
 from .models import AbstractInertia as AbstractInertia
