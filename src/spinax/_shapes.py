@@ -62,7 +62,10 @@ def reject(value: Array, bad: Bool[ArrayLike, "*batch"], problem: str) -> Array:
     """
     bad = jnp.asarray(bad)
     if not isinstance(bad, jax.core.Tracer):
-        where = np.argwhere(np.asarray(bad))
+        flags = np.asarray(bad)
+        if flags.ndim == 0 and flags:  # one element: argwhere would list no index
+            raise ValueError(problem)
+        where = np.argwhere(flags)
         if where.size:
             shown = ", ".join(str(tuple(int(i) for i in row)) for row in where[:5])
             more = f" and {len(where) - 5} more" if len(where) > 5 else ""
