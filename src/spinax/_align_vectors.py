@@ -63,17 +63,23 @@ def align_vectors(
     algorithm", J. Astronaut. Sci. 41 (1993) 261.
     """
     a, b, weights = _check(a, b, weights)
-    if not isinstance(weights, jax.core.Tracer):
-        if jnp.any(weights < 0):
-            raise ValueError("weights must be non-negative")
-        infinite = int(jnp.sum(jnp.isinf(weights)))
-        if infinite > 1:
-            raise ValueError(f"weights may hold at most one infinite entry; got {infinite}")
-        if infinite == 1 or a.shape[0] == 1:
-            primary = jnp.argmax(jnp.isinf(weights))
-            if jnp.all(a[primary] == 0) or jnp.all(b[primary] == 0):
-                raise ValueError("the primary vectors of a and b must be nonzero")
+    # The checks need concrete values; under jit (tracers) bad weights give NaN instead.
+    negative, infinite = jnp.any(weights < 0), jnp.sum(jnp.isinf(weights))
+    if _concrete(negative) and negative:
+        raise ValueError("weights must be non-negative")
+    if _concrete(infinite) and infinite > 1:
+        raise ValueError(f"weights may hold at most one infinite entry; got {int(infinite)}")
+    if _concrete(infinite) and (infinite == 1 or a.shape[0] == 1):
+        primary = jnp.argmax(jnp.isinf(weights))
+        for name, x in (("a", a), ("b", b)):
+            zero = jnp.all(x[primary] == 0)
+            if _concrete(zero) and zero:
+                raise ValueError(f"the primary vector of {name} must be nonzero")
     return _align(a, b, weights)
+
+
+def _concrete(x: Array) -> bool:
+    return not isinstance(x, jax.core.Tracer)
 
 
 def _check(a: ArrayLike, b: ArrayLike, weights: ArrayLike | None) -> tuple[Array, Array, Array]:
@@ -107,8 +113,9 @@ def _align(a: Array, b: Array, weights: Array) -> tuple[Array, Array, Array]:
         sensitivity = jnp.where(use_primary, sensitivity, sensitivity_wahba)
     residual = a - _quaternion.rotate(q, b)
     ssd = jnp.sum(finite * jnp.sum(residual * residual, axis=-1))
-    # sqrt has an infinite derivative at 0 (exact alignment): the double where keeps it finite.
-    rssd = jnp.where(ssd > 0, jnp.sqrt(jnp.where(ssd > 0, ssd, 1)), 0)
+    # sqrt has an infinite derivative at 0 (exact alignment): the double where keeps it finite
+    # (0 there), and 0 * ssd keeps a NaN weight's NaN.
+    rssd = jnp.where(ssd > 0, jnp.sqrt(jnp.where(ssd > 0, ssd, 1)), 0 * ssd)
     nan = jnp.nan
     return jnp.where(bad, nan, q), jnp.where(bad, nan, rssd), jnp.where(bad, nan, sensitivity)
 

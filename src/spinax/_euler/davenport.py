@@ -12,6 +12,9 @@ M. D. Shuster, F. L. Markley, "Generalization of the Euler angles", J. Astronaut
 S. Viollet, PLoS ONE 17(11): e0276302 (2022), as in scipy.
 """
 
+import functools
+
+import jax
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
@@ -64,14 +67,18 @@ def from_davenport(
             f"angles must have {count} entries on the last axis, one per axis; "
             f"got shape {angles.shape}"
         )
+    return reject(*_from_davenport(axes, angles, extrinsic), _BAD_AXES)
+
+
+@functools.partial(jax.jit, static_argnums=2)
+def _from_davenport(axes: Array, angles: Array, extrinsic: bool) -> tuple[Array, Array]:
     units, bad = _units(axes)
-    q = _quaternion.identity()
-    for i in range(count):
+    q = _quaternion.identity(dtype=angles.dtype)
+    for i in range(axes.shape[-2]):
         angle, axis = broadcast_batch((angles[..., i : i + 1], 1), (units[..., i, :], 1))
         step = _quaternion.from_rotvec(angle * axis)
         q = _quaternion.multiply(step, q) if extrinsic else _quaternion.multiply(q, step)
-    q, bad = broadcast_batch((q, 1), (bad, 0))
-    return reject(q, bad, _BAD_AXES)
+    return tuple(broadcast_batch((q, 1), (bad, 0)))
 
 
 def to_davenport(
@@ -103,6 +110,12 @@ def to_davenport(
     axes = check_last_axis(axes, 3, "axes")
     if axes.ndim < 2 or axes.shape[-2] != 3:
         raise ValueError(f"axes must have shape (..., 3, 3); got shape {axes.shape}")
+    angles, zero, bad_axes = _to_davenport(q, axes, extrinsic)
+    return reject(reject(angles, zero, "q is a zero quaternion"), bad_axes, _BAD_AXES)
+
+
+@functools.partial(jax.jit, static_argnums=2)
+def _to_davenport(q: Array, axes: Array, extrinsic: bool) -> tuple[Array, Array, Array]:
     units, bad_axes = _units(axes)
     unit, zero = _quaternion._normalize(q)
     unit, units, zero, bad_axes = broadcast_batch((unit, 1), (units, 2), (zero, 0), (bad_axes, 0))
@@ -133,9 +146,7 @@ def to_davenport(
     third = jnp.where(locked, 0, half_sum + half_diff if extrinsic else half_sum - half_diff)
     middle = middle - lam
     middle = jnp.where(flipped, -middle, middle)
-    angles = jnp.stack([_wrap(first), _wrap(middle), _wrap(third)], axis=-1)
-    angles = reject(angles, zero, "q is a zero quaternion")
-    return reject(angles, bad_axes, _BAD_AXES)
+    return jnp.stack([_wrap(first), _wrap(middle), _wrap(third)], axis=-1), zero, bad_axes
 
 
 _BAD_AXES = "axes has a zero axis or consecutive axes that are not perpendicular"
