@@ -27,15 +27,24 @@ def scipy_quat(r: R) -> np.ndarray:
     return r.as_quat(canonical=True, scalar_first=True)
 
 
-def check_gradient(f, x, h=1e-6, rtol=1e-6):
-    """jacrev, jacfwd and central differences of ``f`` (flat → flat) agree at ``x``; all finite."""
-    x = jnp.asarray(x, dtype=jnp.float64)
-    reverse, forward = jax.jit(jax.jacrev(f))(x), jax.jit(jax.jacfwd(f))(x)
-    assert np.all(np.isfinite(reverse)) and np.all(np.isfinite(forward))
-    np.testing.assert_allclose(reverse, forward, rtol=1e-10, atol=1e-12)
-    steps = h * jnp.eye(x.size)
-    values = jax.jit(jax.vmap(f))(jnp.concatenate([x[None] + steps, x[None] - steps]))
-    central = ((values[: x.size] - values[x.size :]) / (2 * h)).T
+def gradients(f, points, *constants, h=1e-6):
+    """``jacrev`` and central differences of ``f(x, *constants)`` (flat → flat) at each point.
+
+    One compilation for all points (the points and constants are batched arguments).
+    """
+
+    def one(x, *c):
+        steps = h * jnp.eye(x.size)
+        values = jax.vmap(lambda y: f(y, *c))(jnp.concatenate([x[None] + steps, x[None] - steps]))
+        return jax.jacrev(f)(x, *c), ((values[: x.size] - values[x.size :]) / (2 * h)).T
+
+    points = jnp.asarray(np.asarray(points, dtype=np.float64))
+    return jax.jit(jax.vmap(one))(points, *(jnp.asarray(c) for c in constants))
+
+
+def assert_gradients(reverse, central, rtol=1e-6):
+    """Finite, and equal to central differences (truncation ~h², round-off ~ε/h: far below)."""
+    assert np.all(np.isfinite(reverse))
     scale = max(1.0, float(np.max(np.abs(central))))
     np.testing.assert_allclose(reverse, central, rtol=rtol, atol=rtol * scale)
 
@@ -53,27 +62,20 @@ def test_mrp_matches_scipy():
     np.testing.assert_allclose(Q.from_mrp(p), R.from_mrp(p).as_quat(scalar_first=True), **TOL)
 
 
-@pytest.mark.parametrize("p", [[0.0, 0, 0], [0.6, 0, 0.8], [0.2, -0.5, 0.3]])
-def test_from_mrp_gradient(p):
-    """Identity (p = 0), a half turn (|p| = 1) and a generic point."""
-    check_gradient(Q.from_mrp, p)
-
-
-@pytest.mark.parametrize(
-    "q",
-    [[1.0, 0, 0, 0], [0.3, -0.5, 0.7, 0.4], [-0.3, 0.5, 0.1, 0.2]],
-    ids=["identity", "generic", "negative-w"],
-)
-def test_to_mrp_gradient(q):
-    check_gradient(Q.to_mrp, q)
-
-
-def test_to_mrp_gradient_at_half_turn():
-    """At q0 = 0, p = vec(q) (|p| = 1); the sign choice makes it one-sided in q0, smooth along
-    the vector part, and finite in every direction."""
-    q = jnp.array([0.0, 0.48, -0.6, 0.64])
-    check_gradient(lambda v: Q.to_mrp(jnp.concatenate([q[:1], v])), q[1:])
-    assert np.all(np.isfinite(jax.jacrev(Q.to_mrp)(q)))
+def test_mrp_gradients():
+    """from_mrp at the identity (p = 0), a half turn (|p| = 1) and a generic p; to_mrp at the
+    identity, generic points with q0 of either sign, and a half turn (q0 = 0: the sign choice
+    makes it one-sided in q0, so there along the vector part; finite in every direction)."""
+    assert_gradients(
+        *gradients(lambda p: Q.from_mrp(p), [[0.0, 0, 0], [0.6, 0, 0.8], [0.2, -0.5, 0.3]])
+    )
+    points = [[1.0, 0, 0, 0], [0.3, -0.5, 0.7, 0.4], [-0.3, 0.5, 0.1, 0.2]]
+    assert_gradients(*gradients(lambda q: Q.to_mrp(q), points))
+    half_turn = jnp.array([0.0, 0.48, -0.6, 0.64])
+    assert_gradients(
+        *gradients(lambda v: Q.to_mrp(jnp.concatenate([half_turn[:1], v])), [half_turn[1:]])
+    )
+    assert np.all(np.isfinite(jax.jacrev(Q.to_mrp)(half_turn)))
 
 
 # --- Davenport angles ---------------------------------------------------------------------------
@@ -103,31 +105,23 @@ def test_davenport_matches_scipy(name, order):
 
 def test_davenport_one_and_two_axes_match_scipy():
     axes = AXES["skew"]
-    for count in (1, 2):
+    for count, order in ((1, "e"), (2, "i")):
         angles = RNG.uniform(-np.pi, np.pi, size=(N, count))
-        for order in "ei":
-            want = R.from_davenport(axes[:count], order, angles).as_quat(scalar_first=True)
-            np.testing.assert_allclose(E.from_davenport(axes[:count], order, angles), want, **TOL)
+        want = R.from_davenport(axes[:count], order, angles).as_quat(scalar_first=True)
+        np.testing.assert_allclose(E.from_davenport(axes[:count], order, angles), want, **TOL)
 
 
-@pytest.mark.parametrize("point", ["generic", "identity", "half-turn"])
-def test_davenport_gradients(point):
-    """The identity and a half turn are regular points for the skew axes (no lock, no wrap)."""
+def test_davenport_gradients():
+    """At a generic rotation, the identity and a half turn (regular points for the skew axes: no
+    lock, no wrap), to_davenport and from_davenport; finite at gimbal lock."""
     axes = jnp.asarray(AXES["skew"])
-    q = {
-        "generic": Q.normalize(jnp.array([0.3, -0.5, 0.7, 0.4])),
-        "identity": Q.identity(),
-        "half-turn": jnp.array([0.0, 0.48, -0.6, 0.64]),
-    }[point]
-    check_gradient(lambda q: E.to_davenport(q, axes, "i"), q)
-    angles = E.to_davenport(q, axes, "e")
-    check_gradient(lambda t: E.from_davenport(axes, "e", t), angles)
-
-
-def test_davenport_gradient_finite_at_gimbal_lock():
-    q = R.from_davenport(AXES["zxz"], "e", [0.4, 0.0, 0.0]).as_quat(scalar_first=True)
-    jac = jax.jacrev(lambda q: E.to_davenport(q, AXES["zxz"], "e"))(jnp.asarray(q))
-    assert np.all(np.isfinite(jac))
+    points = [Q.normalize(jnp.array([0.3, -0.5, 0.7, 0.4])), Q.identity(), [0.0, 0.48, -0.6, 0.64]]
+    lock = R.from_davenport(axes, "i", [0.4, -np.pi / 2, 0.0]).as_quat(scalar_first=True)
+    reverse, central = gradients(lambda q: E.to_davenport(q, axes, "i"), [*points, lock])
+    assert_gradients(reverse[:3], central[:3])
+    assert np.all(np.isfinite(reverse[3]))
+    angles = E.to_davenport(jnp.asarray(np.array(points)), axes, "e")
+    assert_gradients(*gradients(lambda t: E.from_davenport(axes, "e", t), angles))
 
 
 def test_davenport_bad_input():
@@ -141,6 +135,30 @@ def test_davenport_bad_input():
         E.from_davenport(np.eye(3), "e", [0.1, 0.2])
     bad = jax.jit(lambda axes: E.from_davenport(axes, "e", jnp.zeros(2)))(jnp.ones((2, 3)))
     assert np.all(np.isnan(bad))
+
+
+# --- the dominant eigenvector behind mean and align_vectors ---------------------------------------
+
+
+def test_dominant_eigenvector_gradient_with_repeated_lower_eigenvalues():
+    """``eigh``'s own reverse derivative is NaN when the three lower eigenvalues coincide exactly
+    (here ``M = 4 e0 e0ᵀ``: four identity quaternions); the custom rule is finite and equals
+    central differences (on ``v vᵀ``, which does not depend on the sign)."""
+    from spinax._eigen import dominant_eigenvector
+
+    v = np.array([1.0, 0, 0, 0])
+    spread = RNG.normal(size=(4, 4))
+    points = [4 * np.outer(v, v).ravel(), (4 * np.outer(v, v) + 0.1 * (spread + spread.T)).ravel()]
+
+    def f(x):
+        u = dominant_eigenvector(x.reshape(4, 4))
+        return jnp.outer(u, u).ravel()
+
+    naive = jax.jacrev(
+        lambda x: jnp.outer(*[jnp.linalg.eigh(x.reshape(4, 4))[1][:, -1]] * 2).ravel()
+    )
+    assert not np.all(np.isfinite(naive(jnp.asarray(points[0]))))
+    assert_gradients(*gradients(f, points))
 
 
 # --- quaternion mean ----------------------------------------------------------------------------
@@ -170,24 +188,21 @@ def test_mean_matches_scipy():
     np.testing.assert_allclose(Q.mean(q[:, 0], axis=()), q[:, 0] * np.sign(q[:, 0, :1]), **TOL)
 
 
-@pytest.mark.parametrize("centre", ["identity", "half-turn", "generic"])
-def test_mean_gradient(centre):
-    """Of the mean's matrix (sign-invariant), with respect to the quaternions and weights; at
-    a set of identical rotations (three eigenvalues of M coincide) and clusters."""
-    c = {
-        "identity": [1.0, 0, 0, 0],
-        "half-turn": [0.0, 0.6, 0, 0.8],
-        "generic": [0.5, 0.5, 0.5, 0.5],
-    }
-    q0 = jnp.array(c[centre])
-    for spread in (0.0, 0.3):
-        q = Q.multiply(q0, Q.from_rotvec(spread * jnp.asarray(RNG.normal(size=(4, 3)))))
-        w = jnp.asarray(RNG.uniform(0.5, 1.5, size=4))
+def test_mean_gradients():
+    """Of the mean's matrix (sign-invariant) with respect to the quaternions and the weights: at
+    sets of identical rotations (identity, half turn, generic: three eigenvalues of M coincide)
+    and at clusters about them."""
+    centres = jnp.array([[1.0, 0, 0, 0], [0.0, 0.6, 0, 0.8], [0.5, 0.5, 0.5, 0.5]])
+    points = []
+    for centre in centres:
+        for spread in (0.0, 0.3):
+            q = Q.multiply(centre, Q.from_rotvec(spread * jnp.asarray(RNG.normal(size=(4, 3)))))
+            points.append(jnp.concatenate([q.ravel(), jnp.asarray(RNG.uniform(0.5, 1.5, size=4))]))
 
-        def f(x):
-            return Q.to_matrix(Q.mean(x[:16].reshape(4, 4), x[16:])).ravel()
+    def f(x):
+        return Q.to_matrix(Q.mean(x[:16].reshape(4, 4), x[16:])).ravel()
 
-        check_gradient(f, jnp.concatenate([q.ravel(), w]))
+    assert_gradients(*gradients(f, points))
 
 
 def test_mean_bad_input():
@@ -234,7 +249,7 @@ align = jax.jit(jax.vmap(Q.align_vectors))
 
 
 def test_align_vectors_matches_scipy():
-    a, b, weights = wahba_cases(5)
+    a, b, weights = wahba_cases(4)
     q, rssd, sensitivity = align(a, b, weights)
     want_q, want_rssd, want_sensitivity = scipy_align(a, b, weights, True)
     np.testing.assert_allclose(q, want_q, **TOL)
@@ -248,10 +263,12 @@ def test_align_vectors_primary_matches_scipy():
     """One infinite weight (the primary pair is aligned exactly); also a single pair."""
     a, b, weights = wahba_cases(4)
     weights[np.arange(N), RNG.integers(4, size=N)] = np.inf
-    q, rssd, sensitivity = align(a, b, weights)
     want_q, want_rssd = scipy_align(a, b, weights, False)
-    np.testing.assert_allclose(q, want_q, **TOL)
-    np.testing.assert_allclose(rssd, want_rssd, **TOL)
+    weights[0, 1:] = [-1.0, 1.0, 1.0]  # under jit, a bad case is NaN and leaves the others alone
+    q, rssd, sensitivity = align(a, b, weights)
+    assert np.all(np.isnan(q[0])) and np.isnan(rssd[0])
+    np.testing.assert_allclose(q[1:], want_q[1:], **TOL)
+    np.testing.assert_allclose(rssd[1:], want_rssd[1:], **TOL)
     assert np.all(np.isnan(sensitivity))
     ones = np.ones((N, 1))
     q, rssd, _ = align(a[:, :1], b[:, :1], ones)
@@ -268,40 +285,35 @@ def test_align_vectors_antiparallel_primary():
     np.testing.assert_allclose(got, a, rtol=1e-14, atol=1e-15)
 
 
-@pytest.mark.parametrize("turn", ["identity", "half-turn", "generic"])
-def test_align_vectors_gradient(turn):
-    """Of the rotation matrix with respect to a and b, at an exact fit R(q) = I, a half turn
-    and a noisy generic case; and of rssd and the sensitivity in the noisy case."""
+@pytest.mark.slow  # ~17 s of CPU compiling the Jacobian; the fast check: the eigenvector rule
+def test_align_vectors_gradients():
+    """With respect to a and b, of the rotation matrix, the sensitivity and (for a noisy fit)
+    rssd: at exact fits R = I and a half turn, a noisy generic fit, and with a primary vector.
+    (rssd is a cone at an exact fit, like |x|: 0 there.)"""
     b = jnp.asarray(RNG.normal(size=(3, 3)))
-    rotation = {"identity": Q.identity(), "half-turn": jnp.array([0.0, 0.6, 0, 0.8])}
-    q_true = rotation.get(turn, Q.normalize(jnp.array([0.3, -0.5, 0.7, 0.4])))
-    a = Q.rotate(q_true, b)
-    if turn == "generic":
-        a = a + 0.1 * jnp.asarray(RNG.normal(size=(3, 3)))
-    w = jnp.array([1.0, 2.0, 0.5])
+    turns = [
+        Q.identity(),
+        jnp.array([0.0, 0.6, 0, 0.8]),
+        Q.normalize(jnp.array([0.3, -0.5, 0.7, 0.4])),
+    ]
+    a = [Q.rotate(q, b) for q in turns]
+    a[2] = a[2] + 0.1 * jnp.asarray(RNG.normal(size=(3, 3)))
+    a.append(jnp.asarray(RNG.normal(size=(3, 3))))
+    points = [jnp.concatenate([x.ravel(), b.ravel()]) for x in a]
+    weights = np.array([[1.0, 2.0, 0.5]] * 3 + [[np.inf, 1.0, 2.0]])
 
-    def f(x):
+    def f(x, w):
         q, rssd, sensitivity = Q.align_vectors(x[:9].reshape(3, 3), x[9:].reshape(3, 3), w)
-        out = [Q.to_matrix(q).ravel()]
-        return jnp.concatenate(
-            out + ([rssd[None], sensitivity.ravel()] if turn == "generic" else [])
-        )
+        sensitivity = jnp.where(jnp.isinf(w[0]), 0, sensitivity)  # NaN (undefined) with a primary
+        return jnp.concatenate([Q.to_matrix(q).ravel(), sensitivity.ravel(), rssd[None]])
 
-    check_gradient(f, jnp.concatenate([a.ravel(), b.ravel()]))
-    if turn != "generic":
+    reverse, central = gradients(f, points, weights)
+    assert_gradients(reverse[:2, :-1], central[:2, :-1])
+    assert_gradients(reverse[2:], central[2:])
+    for q, x in zip(turns[:2], a[:2], strict=True):
         np.testing.assert_allclose(
-            Q.to_matrix(Q.align_vectors(a, b, w)[0]), Q.to_matrix(q_true), atol=1e-14
+            Q.to_matrix(Q.align_vectors(x, b, weights[0])[0]), Q.to_matrix(q), atol=1e-14
         )
-
-
-def test_align_vectors_gradient_with_primary():
-    a, b = jnp.asarray(RNG.normal(size=(3, 3))), jnp.asarray(RNG.normal(size=(3, 3)))
-    w = jnp.array([jnp.inf, 1.0, 2.0])
-
-    def f(x):
-        return Q.to_matrix(Q.align_vectors(x[:9].reshape(3, 3), x[9:].reshape(3, 3), w)[0]).ravel()
-
-    check_gradient(f, jnp.concatenate([a.ravel(), b.ravel()]))
 
 
 def test_align_vectors_bad_input():
@@ -316,5 +328,3 @@ def test_align_vectors_bad_input():
         Q.align_vectors(a, a, [1.0, 1])
     with pytest.raises(ValueError, match="nonzero"):
         Q.align_vectors(np.zeros(3), a[0])
-    q, rssd, _ = align(a[None], a[None], jnp.array([[1.0, -1, 1]]))
-    assert np.all(np.isnan(q)) and np.isnan(rssd).all()

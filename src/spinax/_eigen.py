@@ -1,7 +1,8 @@
 """The dominant eigenvector of a symmetric matrix, differentiable wherever it is unique.
 
-``jnp.linalg.eigh`` differentiates every eigenvector, so its derivative is NaN as soon as *any*
-two eigenvalues coincide, even when only the largest one is used. Quaternion averaging and
+``jnp.linalg.eigh`` differentiates every eigenvector, so its reverse-mode derivative is NaN as
+soon as *any* two eigenvalues coincide exactly (the 1/(λ_i − λ_j) of the unused pairs meets a
+zero cotangent), even when only the largest one is used. Quaternion averaging and
 Davenport's q-method need only the eigenvector ``v`` of the largest eigenvalue ``λ``, whose
 first-order perturbation (e.g. G. H. Golub, C. F. Van Loan, *Matrix Computations*, 4th ed.,
 2013, §8.1.2) is
@@ -9,7 +10,7 @@ first-order perturbation (e.g. G. H. Golub, C. F. Van Loan, *Matrix Computations
     dv = Σ_{i ≠ max} v_i (v_iᵀ dK v) / (λ − λ_i),
 
 finite whenever ``λ`` is simple (the problem has a unique solution), whatever the other
-eigenvalues do: at an exact rotation three of them coincide.
+eigenvalues do: for a set of equal quaternions three of them coincide.
 """
 
 import jax
