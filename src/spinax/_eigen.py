@@ -5,7 +5,7 @@ soon as *any* two eigenvalues coincide exactly (the 1/(λ_i − λ_j) of the unu
 zero cotangent), even when only the largest one is used. Quaternion averaging and
 Davenport's q-method need only the eigenvector ``v`` of the largest eigenvalue ``λ``, whose
 first-order perturbation (e.g. G. H. Golub, C. F. Van Loan, *Matrix Computations*, 4th ed.,
-2013, §8.1.2) is
+2013, ch. 8) is
 
     dv = Σ_{i ≠ max} v_i (v_iᵀ dK v) / (λ − λ_i),
 

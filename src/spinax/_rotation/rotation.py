@@ -174,7 +174,7 @@ class Rotation(eqx.Module):
         q, rssd, sensitivity = quaternion.align_vectors(a, b, weights)
         if return_sensitivity:
             n = 1 if jnp.ndim(a) == 1 else jnp.shape(a)[0]
-            w = weights if weights is not None else jnp.ones(n)
+            w = jnp.asarray(weights) if weights is not None else jnp.ones(n)
             if n == 1 or (not isinstance(w, jax.core.Tracer) and bool(jnp.any(jnp.isinf(w)))):
                 raise ValueError(
                     "Cannot return sensitivity matrix with an infinite weight or one vector pair"
