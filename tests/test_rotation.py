@@ -284,5 +284,30 @@ def test_jit_vmap_grad_through_rotation():
     assert np.all(np.isnan(jax.jit(lambda q: Rotation.from_quat(q).as_quat())(jnp.zeros((2, 4)))))
 
 
+def test_mean_of_one_rotation_is_itself():
+    theirs, ours = pair(())
+    np.testing.assert_allclose(ours.mean().as_quat(True), theirs.mean().as_quat(True), **TOL)
+
+
+def test_readme_section_runs_and_matches_scipy():
+    """The README's "Coming from scipy" code prints the same with either import."""
+    import contextlib
+    import io
+    import pathlib
+    import re
+
+    readme = (pathlib.Path(__file__).parents[1] / "README.md").read_text()
+    section = readme[readme.index("## Coming from scipy") :].split("\n## ", 1)[0]
+    first, *rest = re.findall(r"```python\n(.*?)```", section, re.S)
+    scipy_import = "from scipy.spatial.transform import Rotation"
+    outputs = []
+    for code in (first, re.sub(r"from spinax import Rotation.*", scipy_import, first)):
+        out = io.StringIO()
+        with contextlib.redirect_stdout(out):
+            exec(code + "".join(rest if code is first else []), {})
+        outputs.append(out.getvalue())
+    assert outputs[1] and outputs[0].startswith(outputs[1])
+
+
 def test_exported():
     assert spinax.Rotation is Rotation and spinax.Slerp is Slerp

@@ -42,7 +42,7 @@ def mean(
     """
     q = check_last_axis(q, 4, "q")
     batch = q.shape[:-1]
-    if 0 in batch or not batch:
+    if 0 in batch:
         raise ValueError(f"q must hold at least one rotation to average; got shape {q.shape}")
     axes = _axes(axis, len(batch))
     if weights is None:
