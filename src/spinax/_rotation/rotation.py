@@ -10,8 +10,8 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, ArrayLike, Float
 
-from .. import euler, matrix, quaternion
-from .._euler.sequences import parse
+from .. import euler, quaternion
+from .. import matrix as _matrix
 from .._shapes import as_inexact, check_last_axis
 
 
@@ -68,12 +68,12 @@ class Rotation(eqx.Module):
 
     @staticmethod
     def from_matrix(
-        matrix_: Float[ArrayLike, "*shape 3 3"], *, assume_valid: bool = False
+        matrix: Float[ArrayLike, "*shape 3 3"], *, assume_valid: bool = False
     ) -> "Rotation":
         """From rotation matrices; not-quite-orthogonal ones are first replaced by the nearest
         rotation (:func:`spinax.matrix.orthonormalize`) unless ``assume_valid``. A determinant
         <= 0 is a ``ValueError``."""
-        R = matrix_ if assume_valid else matrix.orthonormalize(matrix_)
+        R = matrix if assume_valid else _matrix.orthonormalize(matrix)
         return _of(quaternion.from_matrix(R))
 
     @staticmethod
@@ -92,19 +92,20 @@ class Rotation(eqx.Module):
     ) -> "Rotation":
         """From Euler angles about 1 to 3 axes: ``"XYZ"`` intrinsic, ``"xyz"`` extrinsic.
 
-        Three axes use :func:`spinax.euler.to_quaternion`; one or two, Davenport angles about
-        the coordinate axes. ``angles`` is ``(*shape, len(seq))``, or a scalar for one axis.
+        Three axes use :func:`spinax.euler.to_quaternion` (which also takes the lecture's
+        ``"1-2-3"``); one or two, Davenport angles about the coordinate axes. ``angles`` is
+        ``(*shape, number of axes)``, or a scalar for one axis.
         """
-        if not isinstance(seq, str) or not 1 <= len(seq) <= 3:
-            raise ValueError(f"seq must be a string of 1 to 3 axes; got {seq!r}")
+        short = isinstance(seq, str) and len(seq) < 3  # else parsed by spinax.euler
+        count = len(seq) if short else 3
         angles = _radians(as_inexact(angles), degrees)
         angles = angles[None] if angles.ndim == 0 else angles
-        if angles.shape[-1] != len(seq):
+        if angles.shape[-1] != count:
             raise ValueError(
-                f"angles must have {len(seq)} entries on the last axis for {seq!r}; "
+                f"angles must have {count} entries on the last axis for {seq!r}; "
                 f"got shape {angles.shape}"
             )
-        if len(seq) == 3:
+        if not short:
             return _of(euler.to_quaternion(angles, seq))
         if not (seq.isupper() or seq.islower()) or any(a not in "xyz" for a in seq.lower()):
             raise ValueError(
@@ -212,9 +213,6 @@ class Rotation(eqx.Module):
         ``suppress_warnings`` is accepted for scipy's signature: spinax never warns.
         """
         del suppress_warnings
-        if not isinstance(seq, str) or len(seq) != 3:
-            raise ValueError(f"seq must be a string of 3 axes; got {seq!r}")
-        parse(seq)
         angles = euler.from_quaternion(self.quaternion, seq)
         return jnp.rad2deg(angles) if degrees else angles
 
