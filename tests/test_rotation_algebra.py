@@ -3,9 +3,9 @@
 Oracle: scipy's ``Rotation`` (live), on 1,000 seeded cases per function in one vectorised call,
 to 1e-12 (relative, and absolute for entries near 0; every compared value is O(1)). Sets are
 drawn well-posed (a unique mean, non-collinear vectors, no gimbal lock), where both codes are
-accurate to round-off. Gradients: ``jacrev == jacfwd ==`` central differences at generic points,
-at the identity and at 180°, on sign-invariant outputs (the rotation matrix) where the
-quaternion's sign is a choice.
+accurate to round-off. Gradients: ``jacrev`` finite and equal to central differences at generic
+points, at the identity and at 180°, on sign-invariant outputs (the rotation matrix) where the
+quaternion's sign is a choice; each check compiles once for all its points.
 """
 
 import jax
