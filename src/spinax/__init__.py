@@ -28,6 +28,8 @@ _SUBMODULES = (
 _NAMES = {
     "integrate": "._integrate",
     "Renormalise": ".solvers",
+    "Rotation": "._rotation",
+    "Slerp": "._rotation",
     "RigidBodyTerm": ".dynamics",
     "vector_field": ".dynamics",
     **dict.fromkeys(

@@ -12,6 +12,8 @@ from ._euler.conversions import from_matrix as from_matrix
 from ._euler.conversions import from_quaternion as from_quaternion
 from ._euler.conversions import to_matrix as to_matrix
 from ._euler.conversions import to_quaternion as to_quaternion
+from ._euler.davenport import from_davenport as from_davenport
+from ._euler.davenport import to_davenport as to_davenport
 from ._euler.rates import GIMBAL_LOCK_TOL as GIMBAL_LOCK_TOL
 from ._euler.rates import gimbal_lock as gimbal_lock
 from ._euler.rates import gimbal_lock_distance as gimbal_lock_distance
@@ -22,12 +24,14 @@ from ._euler.sequences import SEQUENCES as SEQUENCES
 __all__ = [
     "GIMBAL_LOCK_TOL",
     "SEQUENCES",
+    "from_davenport",
     "from_matrix",
     "from_quaternion",
     "gimbal_lock",
     "gimbal_lock_distance",
     "omega_to_rates",
     "rates_to_omega",
+    "to_davenport",
     "to_matrix",
     "to_quaternion",
 ]

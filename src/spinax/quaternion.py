@@ -28,20 +28,27 @@ import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float, PRNGKeyArray
 
 from . import _components
+from ._align_vectors import align_vectors as align_vectors
 from ._math import det3, safe_norm, unit_and_norm
+from ._mrp import from_mrp as from_mrp
+from ._mrp import to_mrp as to_mrp
+from ._quaternion_mean import mean as mean
 from ._shapes import as_inexact, broadcast_batch, check_last_axis, check_square, reject
 
 __all__ = [
+    "align_vectors",
     "angle_between",
     "canonicalize",
     "conjugate",
     "from_axis_angle",
     "from_matrix",
+    "from_mrp",
     "from_rotvec",
     "from_xyzw",
     "identity",
     "inverse",
     "kinematics",
+    "mean",
     "multiply",
     "norm",
     "normalize",
@@ -50,6 +57,7 @@ __all__ = [
     "slerp",
     "to_axis_angle",
     "to_matrix",
+    "to_mrp",
     "to_rotvec",
     "to_xyzw",
 ]
