@@ -6,6 +6,7 @@ RigidBody`` and ``spinax.quaternion`` work as usual.
 """
 
 import importlib
+from typing import TYPE_CHECKING
 
 __version__ = "0.1.0"
 
@@ -57,6 +58,32 @@ _NAMES = {
     ),
 }
 __all__ = ["__version__", *_SUBMODULES, *_NAMES]
+
+if TYPE_CHECKING:  # the same names, for static tools (type checkers, the API docs)
+    from ._integrate import integrate as integrate
+    from ._rotation import Rotation as Rotation
+    from ._rotation import Slerp as Slerp
+    from .dynamics import RigidBodyTerm as RigidBodyTerm
+    from .dynamics import vector_field as vector_field
+    from .models import AbstractInertia as AbstractInertia
+    from .models import AbstractTorque as AbstractTorque
+    from .models import BodyTorque as BodyTorque
+    from .models import ComponentState as ComponentState
+    from .models import Damping as Damping
+    from .models import GlobalTorque as GlobalTorque
+    from .models import Gravity as Gravity
+    from .models import InertiaTensor as InertiaTensor
+    from .models import NoTorque as NoTorque
+    from .models import PrincipalMoments as PrincipalMoments
+    from .models import ProportionalDamping as ProportionalDamping
+    from .models import RigidBody as RigidBody
+    from .models import Sphere as Sphere
+    from .models import State as State
+    from .models import SymmetricTop as SymmetricTop
+    from .models import TorqueFunction as TorqueFunction
+    from .models import TorqueSum as TorqueSum
+    from .models import euler_equations as euler_equations
+    from .solvers import Renormalise as Renormalise
 
 
 def __getattr__(name: str):
