@@ -10,6 +10,7 @@ from . import quaternion as quaternion
 from . import solvers as solvers
 from . import special as special
 from ._integrate import integrate as integrate
+from ._integrate import valid_bodies as valid_bodies
 from ._renormalise import Renormalise as Renormalise
 from .dynamics import RigidBodyTerm as RigidBodyTerm
 from .dynamics import vector_field as vector_field

@@ -20,6 +20,17 @@ def as_inexact(x: ArrayLike) -> Array:
     return x
 
 
+def check_float_dtype(x: Array, name: str) -> Array:
+    """Return ``x``, raising ``ValueError`` unless its dtype is float32 or float64.
+
+    Complex values have no meaning as rotations, inertias or torques, and float16/bfloat16 lack
+    the precision (and XLA on CPU the kernels) that the solvers need.
+    """
+    if x.dtype not in (jnp.float32, jnp.float64):
+        raise ValueError(f"{name} must be float32 or float64; got dtype {x.dtype}")
+    return x
+
+
 def check_last_axis(x: ArrayLike, size: int, name: str) -> Array:
     """Return ``x`` as an inexact array, raising ``ValueError`` unless its last axis is ``size``."""
     x = jnp.asarray(x)
@@ -60,9 +71,11 @@ def reject(value: Array, bad: Bool[ArrayLike, "*batch"], problem: str) -> Array:
         and call ``reject`` outside it, so that the check sees concrete values when the
         caller's are concrete.
     """
-    bad = jnp.asarray(bad)
     if not isinstance(bad, jax.core.Tracer):
-        where = np.argwhere(np.asarray(bad))
+        bad = np.asarray(bad)
+        if bad.ndim == 0 and bad:  # one element: no batch index to name
+            raise ValueError(problem)
+        where = np.argwhere(bad)
         if where.size:
             shown = ", ".join(str(tuple(int(i) for i in row)) for row in where[:5])
             more = f" and {len(where) - 5} more" if len(where) > 5 else ""

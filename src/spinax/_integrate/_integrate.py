@@ -7,15 +7,15 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 import jax.tree_util as jtu
-import optimistix as optx
 from jaxtyping import ArrayLike, Real
 
 from .._renormalise import Renormalise
 from ..dynamics import imex_terms
 from ..models import RigidBody, State
+from ._checks import checked_inputs
 from ._exact_path import exact_method, exact_solution
 from ._fast_path import fast_method, fast_solution
-from ._norms import PerBodyRMSNorm
+from ._norms import per_body_control
 from ._representations import (
     AbstractRepresentation,
     QuaternionRepresentation,
@@ -115,6 +115,7 @@ def integrate(
         raise ValueError(f"t0 and t1 must be scalars; got shapes {t0.shape} and {t1.shape}")
     if dt0 is not None:
         dt0 = jnp.asarray(dt0, dtype=dtype)
+    state0 = checked_inputs(body, state0, t0, t1, dt0)
 
     method = None
     if solver is None and isinstance(rep, QuaternionRepresentation):
@@ -144,15 +145,7 @@ def integrate(
                 representation=representation, args=args, throw=throw, fast=False,
             ).ys  # fmt: skip
             return fast_solution(body, state0, args, *found, general)
-    batch_ndim = len(state0.batch_shape)
-    if (
-        batch_ndim
-        and isinstance(stepsize_controller, dfx.PIDController)
-        and stepsize_controller.norm is optx.rms_norm
-    ):
-        stepsize_controller = eqx.tree_at(
-            lambda c: c.norm, stepsize_controller, PerBodyRMSNorm(batch_ndim)
-        )
+    stepsize_controller = per_body_control(stepsize_controller, len(state0.batch_shape))
     # diffrax's in-graph error check (``eqx.error_if``) routes the outputs through a host
     # callback on one device, which gathers a batch sharded over several devices: for such
     # concrete inputs, solve with throw=False and raise from the concrete result instead.

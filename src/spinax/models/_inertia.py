@@ -91,9 +91,9 @@ class SymmetricTop(AbstractDiagonalInertia):
     def __init__(self, transverse: Float[ArrayLike, "*batch"], axial: Float[ArrayLike, "*batch"]):
         transverse, axial = jnp.broadcast_arrays(as_inexact(transverse), as_inexact(axial))
         moments = jnp.stack([transverse, transverse, axial], axis=-1)
-        validated("SymmetricTop", moments, [FINITE, POSITIVE, TRIANGLE])
-        self.transverse = transverse
-        self.axial = axial
+        moments = validated("SymmetricTop", moments, [FINITE, POSITIVE, TRIANGLE], core=1)
+        self.transverse = moments[..., 0]
+        self.axial = moments[..., 2]
 
     def diagonal(self) -> Float[Array, "*batch 3"]:
         return jnp.stack([self.transverse, self.transverse, self.axial], axis=-1)
@@ -117,7 +117,7 @@ class PrincipalMoments(AbstractDiagonalInertia):
     def __init__(self, moments: Float[ArrayLike, "*batch 3"], physical: bool = True):
         moments = check_last_axis(moments, 3, "PrincipalMoments.moments")
         conditions = [FINITE, POSITIVE, TRIANGLE] if physical else [FINITE, POSITIVE]
-        self.moments = validated("PrincipalMoments", moments, conditions)
+        self.moments = validated("PrincipalMoments", moments, conditions, core=1)
         self.physical = physical
 
     def diagonal(self) -> Float[Array, "*batch 3"]:
@@ -169,7 +169,7 @@ class InertiaTensor(AbstractInertia):
             conditions.append(
                 ("the triangle inequality I1 + I2 >= I3 (and permutations)", _tensor_triangle)
             )
-        self.matrix = validated("InertiaTensor", matrix, conditions)
+        self.matrix = validated("InertiaTensor", matrix, conditions, core=2)
         self.physical = physical
 
     def tensor(self) -> Float[Array, "*batch 3 3"]:

@@ -88,7 +88,7 @@ class BodyTorque(AbstractTorque):
 
     def __init__(self, value: Float[ArrayLike, "*batch 3"]):
         self.value = validated(
-            "BodyTorque", check_last_axis(value, 3, "BodyTorque.value"), [FINITE]
+            "BodyTorque", check_last_axis(value, 3, "BodyTorque.value"), [FINITE], core=1
         )
 
     def __call__(self, t, state, args=None):
@@ -106,7 +106,7 @@ class GlobalTorque(AbstractTorque):
 
     def __init__(self, value: Float[ArrayLike, "*batch 3"]):
         value = check_last_axis(value, 3, "GlobalTorque.value")
-        self.value = validated("GlobalTorque", value, [FINITE])
+        self.value = validated("GlobalTorque", value, [FINITE], core=1)
 
     def __call__(self, t, state, args=None):
         return _to_body(state, _like_omega(self.value, state))
@@ -182,9 +182,11 @@ class Gravity(AbstractTorque):
         g: Float[ArrayLike, "*batch 3"] = (0.0, 0.0, -9.81),
     ):
         self.mass = validated("Gravity", as_inexact(mass), [FINITE, NON_NEGATIVE])
-        self.offset = validated("Gravity", check_last_axis(offset, 3, "Gravity.offset"), [FINITE])
+        self.offset = validated(
+            "Gravity", check_last_axis(offset, 3, "Gravity.offset"), [FINITE], core=1
+        )
         g = check_last_axis(g, 3, "Gravity.g").astype(self.offset.dtype)
-        self.g = validated("Gravity", g, [FINITE])
+        self.g = validated("Gravity", g, [FINITE], core=1)
 
     def __call__(self, t, state, args=None):
         mass, g = jnp.broadcast_arrays(self.mass[..., None], self.g)

@@ -1,0 +1,137 @@
+"""Checks of ``integrate``'s inputs, and the per-body validity mask ``valid_bodies``.
+
+The policy is the library's (``spinax._shapes``): a bad concrete value is a ``ValueError`` that
+names the argument, the problem and the batch indices; a traced one (under ``jit``, ``vmap`` or
+``grad``) makes exactly the offending bodies NaN, and ``PerBodyController`` keeps NaN bodies
+out of adaptive step-size control, so no other body's result changes.
+
+A state is valid when ``q`` and ``ω`` are finite and ``q`` is a unit quaternion to
+``UNIT_TOLERANCE``; times are valid when finite, with ``dt0`` nonzero and of the sign of
+``t1 − t0``; parameters and states must be float32 or float64.
+"""
+
+import math
+from typing import Any
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import jax.tree_util as jtu
+import numpy as np
+from jaxtyping import Array, ArrayLike, Bool, Real
+
+from .._shapes import check_float_dtype, reject
+from ..models import RigidBody, State
+
+# ||q| − 1| allowed in an initial state: float32 data (a few 1e-8) and files written with six
+# decimals (a few 1e-7) pass; a quaternion that is not meant to be unit does not. In float32,
+# 1e-5 is 84 ulp.
+UNIT_TOLERANCE = 1e-5
+
+
+def checked_inputs(
+    body: RigidBody,
+    state0: State,
+    t0: Real[Array, ""],
+    t1: Real[Array, ""],
+    dt0: Real[Array, ""] | None,
+) -> State:
+    """Check ``integrate``'s dtypes, times and initial state; return the state to integrate.
+
+    Raises:
+        ValueError: a dtype other than float32/float64 in ``state0`` or ``body``; a concrete time
+            that is NaN or infinite, a zero ``dt0`` or one whose sign is not that of
+            ``t1 − t0``; a concrete ``state0`` with an invalid body (see ``state_problems``).
+
+    Returns:
+        ``state0``, with the invalid bodies' ``q`` and ``ω`` set to NaN where they are traced.
+    """
+    check_float_dtype(state0.q, "state0.q")
+    check_float_dtype(state0.omega, "state0.omega")
+    for leaf in jtu.tree_leaves(body):
+        if eqx.is_inexact_array(leaf):
+            check_float_dtype(leaf, "body parameters")
+    check_times(t0, t1, dt0)
+    q, omega = state0.q, state0.omega
+    for bad, problem in state_problems(q, omega):
+        q, omega = reject(q, bad, problem), reject(omega, bad, problem)
+    return State(q, omega)
+
+
+def check_times(
+    t0: Real[ArrayLike, ""], t1: Real[ArrayLike, ""], dt0: Real[ArrayLike, ""] | None
+) -> None:
+    """``ValueError`` for concrete times that cannot be integrated (traced ones pass)."""
+    named = {"t0": t0, "t1": t1, "dt0": dt0}
+    value = {
+        name: float(x)
+        for name, x in named.items()
+        if x is not None and not isinstance(x, jax.core.Tracer)
+    }
+    for name, x in value.items():
+        if not math.isfinite(x):
+            raise ValueError(f"{name} must be finite; got {x}")
+    if value.get("dt0") == 0:
+        raise ValueError("dt0 must be nonzero; got 0")
+    if len(value) == 3 and value["t1"] != value["t0"]:
+        forwards = value["t1"] > value["t0"]
+        if (value["dt0"] > 0) != forwards:
+            raise ValueError(
+                f"dt0 must have the sign of t1 − t0 (from t0 = {value['t0']} to t1 = "
+                f"{value['t1']} is {'forwards' if forwards else 'backwards'}); "
+                f"got dt0 = {value['dt0']}"
+            )
+
+
+def state_problems(
+    q: Real[Array, "*batch 4"], omega: Real[Array, "*batch 3"]
+) -> list[tuple[Bool[ArrayLike, "*batch"], str]]:
+    """``(bad, problem)`` pairs: which bodies of a state are invalid, and why.
+
+    Computed with NumPy for concrete arrays (no compilation) and with ``jax.numpy`` for traced
+    ones. The problems: NaN or infinite ``q`` or ``ω``, a zero ``q``, and ``||q| − 1|`` above
+    ``UNIT_TOLERANCE``.
+    """
+    xq = jnp if isinstance(q, jax.core.Tracer) else np
+    xw = jnp if isinstance(omega, jax.core.Tracer) else np
+    q, omega = xq.asarray(q), xw.asarray(omega)
+    q_finite = xq.all(xq.isfinite(q), axis=-1)
+    norm = xq.sqrt(xq.sum(xq.where(q_finite[..., None], q, 0) ** 2, axis=-1))
+    return [
+        (~q_finite, "state0.q has NaN or infinite entries"),
+        (~xw.all(xw.isfinite(omega), axis=-1), "state0.omega has NaN or infinite entries"),
+        (q_finite & (norm == 0), "state0.q is a zero quaternion"),
+        (
+            q_finite & (norm != 0) & (xq.abs(norm - 1) > UNIT_TOLERANCE),
+            f"state0.q is not a unit quaternion (||q| − 1| > {UNIT_TOLERANCE}; normalise it "
+            "with spinax.quaternion.normalize)",
+        ),
+    ]
+
+
+@eqx.filter_jit
+def valid_bodies(
+    body: RigidBody, state: State, t: Real[ArrayLike, ""] = 0.0, args: Any = None
+) -> Bool[Array, "*batch"]:
+    """Which bodies ``spinax.integrate`` can integrate: a cheap per-body validity mask.
+
+    ``True`` where ``q`` and ``ω`` are finite, ``q`` is a unit quaternion to
+    ``UNIT_TOLERANCE`` (1e-5), and Euler's equations give a finite ``ω̇`` at ``(t, state)``
+    (so the inertia and torque parameters of that body are valid: a model built under ``jit``
+    with invalid parameters holds NaN for that body). ``~valid_bodies(body, state0)`` finds the
+    bodies that ``integrate`` would reject (concrete inputs) or return as NaN (traced ones).
+    One evaluation of the vector field; jit-compatible.
+
+    Args:
+        body: inertia and torque law, batched like ``state``.
+        state: ``State(q, ω)``, ``q (*batch, 4)``, ``ω (*batch, 3)`` body frame.
+        t: the time at which the torque is evaluated (``t0`` of the run).
+        args: passed to the torque law, as in ``integrate``.
+
+    Returns:
+        ``(*batch,)`` booleans (the batch shape of the state and the body, broadcast).
+    """
+    valid = jnp.all(jnp.isfinite(body.omega_dot(t, state, args)), axis=-1)
+    for bad, _ in state_problems(state.q, state.omega):
+        valid = valid & ~bad
+    return valid
