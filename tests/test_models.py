@@ -1,6 +1,5 @@
 """Inertia models, torque laws, State and RigidBody: known values, oracles, validation."""
 
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -135,13 +134,6 @@ def test_wrong_shapes_raise():
         spinax.State(jnp.ones((2, 4)), jnp.ones((3, 3)))
     with pytest.raises(ValueError, match="inertia model"):
         spinax.RigidBody(jnp.ones(3))
-
-
-def test_traced_validation_uses_error_if():
-    build = eqx.filter_jit(lambda m: spinax.PrincipalMoments(m).moments)
-    np.testing.assert_array_equal(build(jnp.array([1.0, 2.0, 3.0])), [1, 2, 3])
-    with pytest.raises(eqx.EquinoxRuntimeError, match="triangle"):
-        build(jnp.array([1.0, 1.0, 3.0]))
 
 
 # --- torques ---

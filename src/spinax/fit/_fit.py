@@ -21,7 +21,7 @@ from jax.flatten_util import ravel_pytree
 from jaxtyping import Array, Bool, Float, Int
 
 from ._data import Observations
-from ._identifiability import Identifiability, _analyse, _reported_names
+from ._identifiability import Identifiability, _analyse, _reported_names, default_threshold
 from ._levenberg_marquardt import levenberg_marquardt
 from ._losses import Loss, as_loss
 from ._model import Model, Simulation
@@ -249,7 +249,8 @@ def fit(
         raise ValueError(f"fit: stages must be >= 1; got {stages}")
     if xtol is None:
         xtol = 1e-12 if data.q.dtype == jnp.float64 else 1e-5
-    config = (stages if polish else 0, polish_steps, xtol, noise, 1e-8, 1e-8)
+    threshold = default_threshold(data.q.dtype)
+    config = (stages if polish else 0, polish_steps, xtol, noise, threshold, threshold)
     free, initial, final, polish_count, converged, report = _finish(
         free, fixed, data, loss, simulation.forward(), reference_trace, config, batched
     )
@@ -261,9 +262,11 @@ def fit(
         initial = loss_history[0]
     if not np.all(np.isfinite(np.asarray(final))):
         warnings.warn(
-            "spinax.fit: the fitted loss is not finite for bodies "
-            f"{np.flatnonzero(~np.isfinite(np.atleast_1d(np.asarray(final)))).tolist()}; check "
-            "the initial guess and the solver's max_steps",
+            "spinax.fit: the fit failed: the loss is not finite for bodies "
+            f"{np.flatnonzero(~np.isfinite(np.atleast_1d(np.asarray(final)))).tolist()} because "
+            "their predictions are NaN (the solve failed: max_steps reached, or tolerances below "
+            "the dtype's precision), so their parameters are not fitted; check the initial "
+            "guess, the solver's max_steps and its tolerances",
             RuntimeWarning,
             stacklevel=2,
         )

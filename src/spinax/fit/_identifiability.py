@@ -138,6 +138,15 @@ def _reported_names(model: Model) -> tuple[str, ...]:
     return tuple(names)
 
 
+def default_threshold(dtype) -> float:
+    """``√eps`` of ``dtype`` (1.5e-8 in float64, 3.5e-4 in float32): the relative size below
+    which a singular value of ``J``, or the sensitivity along the inertia scale, counts as
+    zero. ``J`` comes from a solve accurate to about ``√eps`` at the default tolerances, so a
+    direction the data do not determine shows up at that level, not at 0 (float32 measured
+    1.6e-7 along the inertia-torque scale, which a fixed 1e-8 missed)."""
+    return float(jnp.finfo(dtype).eps) ** 0.5
+
+
 def _analyse(theta, unravel, fixed, r, jac, data, noise, rtol, scale_tolerance, reference_trace):
     """The report of one body from its residuals ``r`` and Jacobian ``J`` at flat ``θ``.
 
@@ -237,8 +246,8 @@ def identifiability(
     loss: Loss | str = "chordal",
     noise: float | None = None,
     simulation: Simulation | None = None,
-    rtol: float = 1e-8,
-    scale_tolerance: float = 1e-8,
+    rtol: float | None = None,
+    scale_tolerance: float | None = None,
 ) -> Identifiability:
     """Fisher information of the free parameters at ``model`` and what it implies.
 
@@ -251,12 +260,16 @@ def identifiability(
             ``ε ~ N(0, σ² 1₃)``); ``None`` estimates it from the residuals.
         simulation: how predictions are integrated (default ``Simulation()``; forward mode
             is used for ``J``).
-        rtol: singular values of ``J`` below ``rtol`` times the largest count as zero.
+        rtol: singular values of ``J`` below ``rtol`` times the largest count as zero;
+            default ``default_threshold(dtype)``.
         scale_tolerance: relative sensitivity along the inertia scale below which only
-            ratios are reported as identifiable.
+            ratios are reported as identifiable; default ``default_threshold(dtype)``.
     """
     loss = as_loss(loss)
     simulation = Simulation() if simulation is None else simulation
+    threshold = default_threshold(data.q.dtype)
+    rtol = threshold if rtol is None else rtol
+    scale_tolerance = threshold if scale_tolerance is None else scale_tolerance
     free, fixed = eqx.partition(model, model.free())
     batched = model.batch_shape != ()
     single = jax.tree.map(lambda x: x[0], model) if batched else model

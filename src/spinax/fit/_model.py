@@ -147,8 +147,9 @@ class Simulation(eqx.Module):
     Attributes:
         solver: a diffrax solver (default ``Dopri8``: 8th order, so that the discretisation
             error stays far below the 1e-6 parameter accuracies asked of a fit).
-        stepsize_controller: default ``PIDController(rtol=1e-10, atol=1e-12)``; a
-            ``ConstantStepSize`` with ``dt0`` gives deterministic, cheaper gradients.
+        stepsize_controller: ``None`` (default) follows the model's dtype
+            (``default_controller``); a ``ConstantStepSize`` with ``dt0`` gives deterministic,
+            cheaper gradients.
         dt0: the (initial) step; ``None`` lets an adaptive controller choose.
         adjoint: how gradients pass through the solve; ``ForwardMode`` (default) suits the few
             parameters of an inertia fit and is what Jacobians (Gauss-Newton, Fisher) need.
@@ -156,7 +157,7 @@ class Simulation(eqx.Module):
     """
 
     solver: dfx.AbstractSolver = dfx.Dopri8()
-    stepsize_controller: dfx.AbstractStepSizeController = dfx.PIDController(rtol=1e-10, atol=1e-12)
+    stepsize_controller: dfx.AbstractStepSizeController | None = None
     dt0: float | None = None
     adjoint: dfx.AbstractAdjoint = dfx.ForwardMode()
     max_steps: int = eqx.field(static=True, default=16**3)
@@ -164,6 +165,18 @@ class Simulation(eqx.Module):
     def forward(self) -> "Simulation":
         """The same simulation with forward-mode differentiation (for Jacobians)."""
         return eqx.tree_at(lambda s: s.adjoint, self, dfx.ForwardMode())
+
+
+def default_controller(dtype) -> dfx.PIDController:
+    """The default inner solve of a fit: tolerances that follow the dtype.
+
+    ``PIDController(rtol=1e-10, atol=1e-12)`` in float64, far below the 1e-6 parameter
+    accuracies asked of a fit; ``(rtol=1e-5, atol=1e-6)`` in float32, whose round-off (eps =
+    1.2e-7) makes the float64 tolerances unreachable: every step would be rejected.
+    """
+    if jnp.dtype(dtype) == jnp.float64:
+        return dfx.PIDController(rtol=1e-10, atol=1e-12)
+    return dfx.PIDController(rtol=1e-5, atol=1e-6)
 
 
 def predict(model: Model, t: Float[ArrayLike, " T"], simulation: Simulation | None = None) -> State:
@@ -186,7 +199,11 @@ def predict(model: Model, t: Float[ArrayLike, " T"], simulation: Simulation | No
         simulation.dt0,
         solver=simulation.solver,
         saveat=dfx.SaveAt(ts=t),
-        stepsize_controller=simulation.stepsize_controller,
+        stepsize_controller=(
+            default_controller(model.omega0.dtype)
+            if simulation.stepsize_controller is None
+            else simulation.stepsize_controller
+        ),
         adjoint=simulation.adjoint,
         max_steps=simulation.max_steps,
         throw=False,
