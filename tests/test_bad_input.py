@@ -101,34 +101,35 @@ def test_traced_invalid_model_is_nan_in_that_body_only(build, bad):
 
 
 def test_model_built_under_jit_and_grad_poisons_only_its_body():
-    """Integrate a model built inside ``jit``: a row violating the triangle inequality is NaN,
-    and every other body and its gradient equal, bit for bit, those of the same program with a
-    valid row there."""
-    omega0 = jnp.array([[0.4, -0.3, 0.9], [0.0, 0.0, 0.0], [1.1, 0.2, -0.5], [-0.7, 0.8, 0.1]])
-    torque = jnp.array([[0.1, 0.0, -0.2], [0.0, 0.0, 0.0], [0.0, 0.3, 0.0], [0.2, 0.2, 0.2]])
-    q0 = quaternion.random(jax.random.key(3), (4,))
-    ts = jnp.linspace(0.0, 1.0, 3)
+    """A model built inside ``jit`` (integrated) and inside ``grad`` (Euler's equations): a row
+    violating the triangle inequality is NaN, and every other body and its gradient equal, bit
+    for bit, those of the same program with a valid row there."""
+    omega0 = jnp.array([[0.4, -0.3, 0.9], [0.5, 0.1, 0.0], [1.1, 0.2, -0.5], [-0.7, 0.8, 0.1]])
+    torque = jnp.array([[0.1, 0.0, -0.2], [0.0, 0.1, 0.0], [0.0, 0.3, 0.0], [0.2, 0.2, 0.2]])
+    state0 = spinax.State(quaternion.random(jax.random.key(3), (4,)), omega0)
+    body = lambda m: spinax.RigidBody(spinax.PrincipalMoments(m), spinax.BodyTorque(torque))
 
-    def final_q(moments):
-        body = spinax.RigidBody(spinax.PrincipalMoments(moments), spinax.BodyTorque(torque))
+    @jax.jit
+    def run(moments):
+        ts = jnp.linspace(0.0, 1.0, 3)
         sol = spinax.integrate(
-            body, spinax.State(q0, omega0), 0.0, 1.0, 0.25, saveat=dfx.SaveAt(ts=ts),
-            solver=spinax.solvers.RKMK4(),
-        )  # fmt: skip
+            body(moments), state0, 0.0, 1.0, 0.25, solver=dfx.Heun(), saveat=dfx.SaveAt(ts=ts)
+        )
         return sol.ys.q
 
-    loss = lambda m: jnp.sum(
-        jnp.delete(final_q(m)[-1], 1, axis=0) ** 2 * jnp.arange(1.0, 4.0)[:, None]
-    )
-    value_and_grad = jax.jit(lambda m: (final_q(m), jax.grad(loss)(m)))
-    neutral_q, neutral_grad = value_and_grad(jnp.asarray(GOOD_MOMENTS))
-    bad_q, bad_grad = value_and_grad(
-        jnp.asarray(GOOD_MOMENTS).at[1].set(jnp.array([1.0, 1.0, 2.5]))
-    )
+    def loss(moments):  # weighted |ω̇|² of every body
+        omega_dot = body(moments).omega_dot(0.0, state0)
+        return jnp.sum(jnp.arange(1.0, 5.0)[:, None] * omega_dot**2)
+
+    gradient = jax.jit(jax.grad(loss))
+    bad = jnp.asarray(GOOD_MOMENTS).at[1].set(jnp.array([1.0, 1.0, 2.5]))
+    good = jnp.asarray(GOOD_MOMENTS)
+    bad_q, good_q = run(bad), run(good)
     assert np.all(np.isnan(bad_q[:, 1]))
-    np.testing.assert_array_equal(np.delete(bad_q, 1, 1), np.delete(neutral_q, 1, 1))
-    np.testing.assert_array_equal(np.delete(bad_grad, 1, 0), np.delete(neutral_grad, 1, 0))
-    assert np.all(np.isfinite(np.delete(bad_grad, 1, 0)))
+    np.testing.assert_array_equal(np.delete(bad_q, 1, 1), np.delete(good_q, 1, 1))
+    bad_grad, good_grad = gradient(bad), gradient(good)
+    np.testing.assert_array_equal(np.delete(bad_grad, 1, 0), np.delete(good_grad, 1, 0))
+    assert np.all(np.isfinite(good_grad))
 
 
 # --- integrate: state, times, shapes and dtypes ---

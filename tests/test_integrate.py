@@ -189,7 +189,8 @@ def test_adaptive_batch_ignores_a_nan_body():
         spinax.PrincipalMoments(jnp.array([1.0, 2.0, 3.0])), spinax.BodyTorque(jnp.zeros(3))
     )
     poisoned = eqx.tree_at(lambda s: s.omega, state0, state0.omega.at[5].set(jnp.nan))
-    sol = spinax.integrate(body, poisoned, 0.0, 2.0, solver=STEPPER, throw=False)
+    # traced, so the bad body is NaN (a concrete one raises: tests/test_bad_input.py)
+    sol = eqx.filter_jit(spinax.integrate)(body, poisoned, 0.0, 2.0, solver=STEPPER, throw=False)
     assert sol.result == dfx.RESULTS.successful
     clean = spinax.integrate(body, state0, 0.0, 2.0, solver=STEPPER)
     keep = np.arange(8) != 5
