@@ -8,6 +8,7 @@ of another size is another program, whose round-off differs).
 """
 
 import diffrax as dfx
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -237,25 +238,35 @@ def test_empty_batch_gives_empty_results(kwargs):
 def test_dtypes_other_than_float32_and_float64_are_refused():
     with pytest.raises(
         ValueError,
-        match="PrincipalMoments parameters must be float32 or float64; got dtype complex128",
+        match=r"PrincipalMoments\.moments must be float32 or float64; got dtype complex128",
     ):
         spinax.PrincipalMoments(jnp.array([1.0, 2.0, 2.5], dtype=jnp.complex128))
     with pytest.raises(ValueError, match=r"InertiaTensor parameters .* float16"):
         spinax.InertiaTensor(jnp.eye(3, dtype=jnp.float16))
     state = _state()
-    half = spinax.State(state.q.astype(jnp.float16), state.omega.astype(jnp.float16))
-    with pytest.raises(
-        ValueError, match=r"state0\.q must be float32 or float64; got dtype float16"
-    ):
-        spinax.integrate(BODY, half, 0.0, 1.0, 0.1, **FIXED)
-    complex_state = spinax.State(state.q, state.omega.astype(jnp.complex128))
-    with pytest.raises(
-        ValueError, match=r"state0\.omega must be float32 or float64; got dtype complex128"
-    ):
-        spinax.integrate(BODY, complex_state, 0.0, 1.0)
+    with pytest.raises(ValueError, match=r"State\.q must be float32 or float64; got dtype float16"):
+        spinax.State(state.q.astype(jnp.float16), state.omega.astype(jnp.float16))
+    with pytest.raises(ValueError, match=r"State\.omega must be .* got dtype complex128"):
+        spinax.State(state.q, state.omega.astype(jnp.complex128))
+    with pytest.raises(ValueError, match=r"^q must be float32 or float64; got dtype bfloat16"):
+        quaternion.to_matrix(jnp.ones(4, jnp.bfloat16))
+    with pytest.raises(ValueError, match=r"^R must be float32 or float64; got dtype complex64"):
+        matrix.orthonormalize(jnp.eye(3, dtype=jnp.complex64))
+    law = spinax.TorqueFunction(_ComplexLaw(jnp.ones(3, jnp.complex128)))
+    with pytest.raises(ValueError, match="body parameters must be float32 or float64"):
+        spinax.integrate(spinax.RigidBody(BODY.inertia, law), state, 0.0, 1.0)
     smuggled = jax.tree.map(lambda x: x.astype(jnp.complex128), BODY)  # past the constructor
     with pytest.raises(ValueError, match="body parameters must be float32 or float64"):
         spinax.integrate(smuggled, state, 0.0, 1.0)
+
+
+class _ComplexLaw(eqx.Module):
+    """A user torque law holding a complex parameter."""
+
+    gain: jax.Array
+
+    def __call__(self, t, state, args):
+        return jnp.real(self.gain) * state.omega
 
 
 # --- adaptive batches: a non-finite body leaves step-size control ---

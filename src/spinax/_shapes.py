@@ -1,9 +1,16 @@
-"""Input checks: shapes at trace time, values when they are concrete.
+"""Input checks: shapes and dtypes at trace time, values when they are concrete.
 
-Policy (shared by the whole algebra): a wrong shape is a ``ValueError`` at trace time that names
-the argument. A bad value (a zero quaternion, a matrix with determinant <= 0) is a ``ValueError``
-naming the problem and the batch indices when the values are concrete; under ``jit``, ``vmap``
-or ``grad`` (traced values) it gives NaN in the offending batch elements only.
+The library's one policy (README, "Errors and bad input", says the same words):
+
+A wrong shape, an unknown Euler sequence or a dtype other than float32 and float64 (complex,
+float16, bfloat16) raises `ValueError` at trace time, naming the argument. A bad value raises
+`ValueError` naming the argument, the problem and the batch indices when the values are concrete
+(a single element has no index). Under `jit`, `vmap` or `grad` (traced values) the same input
+gives NaN in exactly the offending batch elements, and no other element, nor its gradient,
+changes because of them, bit for bit.
+
+``reject`` implements the value half for the algebra, the models (``models._validation``) and
+``integrate`` (``_integrate._checks``).
 """
 
 import jax
@@ -32,19 +39,21 @@ def check_float_dtype(x: Array, name: str) -> Array:
 
 
 def check_last_axis(x: ArrayLike, size: int, name: str) -> Array:
-    """Return ``x`` as an inexact array, raising ``ValueError`` unless its last axis is ``size``."""
+    """``x`` as a float array; ``ValueError`` unless its last axis is ``size`` and its dtype is
+    float32 or float64 (``check_float_dtype``)."""
     x = jnp.asarray(x)
     if x.ndim == 0 or x.shape[-1] != size:
         raise ValueError(f"{name} must have shape (..., {size}); got shape {x.shape}")
-    return as_inexact(x)
+    return check_float_dtype(as_inexact(x), name)
 
 
 def check_square(x: ArrayLike, size: int, name: str) -> Array:
-    """Return ``x`` as an inexact array; ``ValueError`` unless it is ``(..., size, size)``."""
+    """``x`` as a float array; ``ValueError`` unless it is ``(..., size, size)`` of float32 or
+    float64."""
     x = jnp.asarray(x)
     if x.ndim < 2 or x.shape[-2:] != (size, size):
         raise ValueError(f"{name} must have shape (..., {size}, {size}); got shape {x.shape}")
-    return as_inexact(x)
+    return check_float_dtype(as_inexact(x), name)
 
 
 def broadcast_batch(*arrays_and_core: tuple[Array, int]) -> list[Array]:

@@ -39,15 +39,14 @@ def checked_inputs(
     """Check ``integrate``'s dtypes, times and initial state; return the state to integrate.
 
     Raises:
-        ValueError: a dtype other than float32/float64 in ``state0`` or ``body``; a concrete time
+        ValueError: a dtype other than float32/float64 in ``body`` (``State`` checks its own
+            at construction, models theirs, but a torque law may hold any array); a concrete time
             that is NaN or infinite, a zero ``dt0`` or one whose sign is not that of
             ``t1 − t0``; a concrete ``state0`` with an invalid body (see ``state_problems``).
 
     Returns:
         ``state0``, with the invalid bodies' ``q`` and ``ω`` set to NaN where they are traced.
     """
-    check_float_dtype(state0.q, "state0.q")
-    check_float_dtype(state0.omega, "state0.omega")
     for leaf in jtu.tree_leaves(body):
         if eqx.is_inexact_array(leaf):
             check_float_dtype(leaf, "body parameters")
