@@ -16,6 +16,8 @@ from spinax.fit import (
     Observations,
     PositiveMoments,
     Simulation,
+    default_controller,
+    default_threshold,
     fit,
     identifiability,
     predict,
@@ -43,6 +45,11 @@ def _model(dtype, moments=MOMENTS, torque=TORQUE, **flags):
 def test_default_inner_solve_follows_the_dtype():
     """With the default controller a float32 prediction is finite and matches float64 to
     float32 accuracy (the float64 tolerances gave NaN at 176 of 200 times)."""
+    eps32 = float(np.finfo(np.float32).eps)
+    single_tol, double_tol = default_controller(F32), default_controller(jnp.float64)
+    assert (double_tol.rtol, double_tol.atol) == (1e-10, 1e-12)
+    assert min(single_tol.rtol, single_tol.atol) > 4 * eps32
+    assert default_threshold(F32) == pytest.approx(eps32**0.5)
     simulation = Simulation(solver=dfx.Tsit5())
     single = predict(_model(F32), jnp.asarray(T, F32), simulation)
     double = predict(_model(jnp.float64), jnp.asarray(T), simulation)

@@ -9,6 +9,7 @@ from ._fit import Diagnostics as Diagnostics
 from ._fit import FitResult as FitResult
 from ._fit import fit as fit
 from ._identifiability import Identifiability as Identifiability
+from ._identifiability import default_threshold as default_threshold
 from ._identifiability import identifiability as identifiability
 from ._losses import Loss as Loss
 from ._losses import chordal_distance_squared as chordal_distance_squared
@@ -17,6 +18,7 @@ from ._losses import omega_residual as omega_residual
 from ._losses import orientation_residual as orientation_residual
 from ._model import Model as Model
 from ._model import Simulation as Simulation
+from ._model import default_controller as default_controller
 from ._model import predict as predict
 from ._parameterisation import AbstractInertiaParameterisation as AbstractInertiaParameterisation
 from ._parameterisation import PhysicalMoments as PhysicalMoments
