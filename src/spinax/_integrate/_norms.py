@@ -60,8 +60,8 @@ def finite_bodies(batch_ndim: int, *trees: PyTree[Array]) -> Bool[Array, "*batch
 class PerBodyController(dfx.AbstractAdaptiveStepSizeController):
     """A ``PIDController`` for a batch in which non-finite bodies leave step-size control.
 
-    A body whose candidate state or error estimate is not finite (NaN or ±inf in any
-    component) is shown to the controller as zeros, so it neither rejects a step nor changes
+    A body whose candidate state is not finite (NaN or ±inf in any component) is shown to the
+    controller as zeros (state and error estimate), so it neither rejects a step nor changes
     the error scale of the others: its own state stays NaN (or inf) and the other bodies' step
     sequence, hence their results, are those of the batch without it. The inner controller's
     norm is used as it is (``integrate`` gives it ``PerBodyRMSNorm``).
@@ -96,7 +96,9 @@ class PerBodyController(dfx.AbstractAdaptiveStepSizeController):
         self, t0, t1, y0, y1_candidate, args, y_error, error_order, controller_state
     ):
         if y_error is not None:
-            finite = finite_bodies(self.batch_ndim, y1_candidate, y_error)
+            # Only the state decides: a failed implicit solve makes every body's error inf,
+            # and that step must still be rejected.
+            finite = finite_bodies(self.batch_ndim, y1_candidate)
 
             def hide(x):
                 keep = finite.reshape(finite.shape + (1,) * (x.ndim - finite.ndim))
