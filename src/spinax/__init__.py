@@ -28,6 +28,7 @@ _SUBMODULES = (
 )
 _NAMES = {
     "integrate": "._integrate",
+    "valid_bodies": "._integrate",
     "Renormalise": ".solvers",
     "Rotation": "._rotation",
     "Slerp": "._rotation",

@@ -8,14 +8,14 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 import jax.tree_util as jtu
-import optimistix as optx
 from jaxtyping import ArrayLike, Real
 
 from ..dynamics import imex_terms
 from ..models import RigidBody, State
 from ..solvers import Renormalise
+from ._checks import checked_inputs
 from ._exact_path import exact_method, exact_solution
-from ._norms import PerBodyRMSNorm
+from ._norms import per_body_control
 from ._representations import (
     AbstractRepresentation,
     QuaternionRepresentation,
@@ -67,8 +67,9 @@ def integrate(
     parameters by broadcasting) is stepped as one batched state in one compiled call: fixed-step
     runs do no per-body work beyond the arithmetic, and ``vmap`` over ``diffeqsolve`` measured
     slower (README). Adaptive runs share one step size; diffrax's RMS error norm is replaced by
-    ``PerBodyRMSNorm`` (the worst body's RMS) so every body meets the tolerance, and a NaN body
-    is ignored by the controller. Numeric inputs (inertia, torque parameters, ``t0``, ``t1``,
+    ``PerBodyRMSNorm`` (the worst body's RMS) so every body meets the tolerance, and a body
+    whose state is not finite leaves step-size control and step acceptance entirely
+    (``PerBodyController``). Numeric inputs (inertia, torque parameters, ``t0``, ``t1``,
     ``dt0``, ``SaveAt(ts)``) are traced, so new values do not recompile.
 
     **Representations.** ``"quaternion"`` (default), ``"matrix"`` (``Ṙ = R [ω]×``; wrap the solver
@@ -107,6 +108,7 @@ def integrate(
         raise ValueError(f"t0 and t1 must be scalars; got shapes {t0.shape} and {t1.shape}")
     if dt0 is not None:
         dt0 = jnp.asarray(dt0, dtype=dtype)
+    state0 = checked_inputs(body, state0, t0, t1, dt0)
     if max_steps == "auto":
         max_steps = _fixed_step_count(*times, stepsize_controller)
 
@@ -126,15 +128,7 @@ def integrate(
             stepsize_controller = dfx.PIDController(rtol=tol, atol=tol)
         else:
             stepsize_controller = dfx.ConstantStepSize()
-    batch_ndim = len(state0.batch_shape)
-    if (
-        batch_ndim
-        and isinstance(stepsize_controller, dfx.PIDController)
-        and stepsize_controller.norm is optx.rms_norm
-    ):
-        stepsize_controller = eqx.tree_at(
-            lambda c: c.norm, stepsize_controller, PerBodyRMSNorm(batch_ndim)
-        )
+    stepsize_controller = per_body_control(stepsize_controller, len(state0.batch_shape))
     # diffrax's in-graph error check (``eqx.error_if``) routes the outputs through a host
     # callback on one device, which gathers a batch sharded over several devices: for such
     # concrete inputs, solve with throw=False and raise from the concrete result instead.
