@@ -2,11 +2,10 @@
 
 import diffrax as dfx
 
-from .. import quaternion
-from .._math import cross
-from ..models import State
+from .._components import axpy, cross, exp, multiply, rotate_inverse, scale
+from ..models import ComponentState
 from ._base import AbstractRotationSolver
-from ._dem_common import explicit_start
+from ._dem_common import explicit_start, kick
 
 
 class Buss(AbstractRotationSolver):
@@ -35,11 +34,12 @@ class Buss(AbstractRotationSolver):
     def order(self, terms):
         return 1
 
-    def step(self, terms, t0, t1, y0: State, args, solver_state, made_jump):
-        inertia, h, torque, omega_dot = explicit_start(terms, t0, t1, y0, args)
-        omega_bar = y0.omega + (h / 2) * omega_dot + (h * h / 12) * cross(omega_dot, y0.omega)
-        rotation = quaternion.from_rotvec(h * omega_bar)
-        momentum = inertia.apply(y0.omega) + h * torque
-        omega1 = inertia.solve(quaternion.rotate(quaternion.conjugate(rotation), momentum))
-        y1 = State(quaternion.multiply(y0.q, rotation), omega1)
+    def step(self, terms, t0, t1, y0: ComponentState, args, solver_state, made_jump):
+        body, h, torque, omega_dot = explicit_start(terms, t0, t1, y0, args)
+        correction = cross(omega_dot, y0.omega)
+        omega_bar = axpy(h * h / 12, correction, axpy(h / 2, omega_dot, y0.omega))
+        rotation = exp(scale(h, omega_bar))
+        momentum = kick(body.inertia.apply(y0.omega), h, torque)
+        omega1 = body.inertia.solve(rotate_inverse(rotation, momentum))
+        y1 = ComponentState(multiply(y0.q, rotation), omega1)
         return y1, None, dict(y0=y0, y1=y1), None, dfx.RESULTS.successful

@@ -16,7 +16,7 @@ interval, ``(h_prev + h) / 2``.
 
 from typing import Any
 
-from jaxtyping import Array, Float
+from jaxtyping import Array, Float, Real
 
 from .._components import Quat, Vec, axpy, normalise, rotate, rotate_inverse, scale, times_pure
 from ..models import ComponentBody, ComponentState
@@ -37,6 +37,19 @@ def explicit_start(
     torque = body.torque(t, y0.q, y0.omega, args)
     h = step_size(terms, t0, t1, y0)
     return body, h, torque, body.inertia.euler(y0.omega, torque)
+
+
+def kick(x: Vec, delta: Float[Array, ""], torque: Torque) -> Vec:
+    """``x + δ T`` (an angular momentum kicked by a torque impulse); ``x`` for ``T = None``."""
+    return x if torque is None else axpy(delta, torque, x)
+
+
+def torque_global(
+    body: ComponentBody, t: Real[Array, ""], q: Quat, omega: Vec, args: Any
+) -> Torque:
+    """The global-frame torque ``T^G = R(q) T^B(t, q, ω)`` (``None`` for a torque-free body)."""
+    torque = body.torque(t, q, omega, args)
+    return None if torque is None else rotate(q, torque)
 
 
 def momentum_global(inertia: AbstractInertiaComponents, q: Quat, omega: Vec) -> Vec:
@@ -60,7 +73,12 @@ def ssprk3(
     """
     k1 = scale(h, inertia.euler(omega, torque))
     k2 = scale(h, inertia.euler(axpy(1, k1, omega), torque))
-    k3 = scale(h, inertia.euler(tuple(w + (a + b) / 4 for w, a, b in zip(omega, k1, k2)), torque))
+    k3 = scale(
+        h,
+        inertia.euler(
+            tuple(w + (a + b) / 4 for w, a, b in zip(omega, k1, k2, strict=True)), torque
+        ),
+    )
     return tuple(w + (a + b + 4 * c) / 6 for w, a, b, c in zip(omega, k1, k2, k3, strict=True))
 
 

@@ -3,14 +3,15 @@
 import diffrax as dfx
 import jax.numpy as jnp
 
-from .. import quaternion
-from ..models import State
-from ._base import AbstractRotationSolver, BodyAccess, step_size
+from .._components import axpy, normalise, times_pure
+from ..models import ComponentState
+from ._base import AbstractRotationSolver, body_at, restart_if_jumped, step_size
 from ._dem_common import (
     euler_quaternion_step,
+    kick,
     momentum_global,
     omega_from_momentum,
-    restart_if_jumped,
+    torque_global,
 )
 
 
@@ -24,8 +25,9 @@ class Fincham(AbstractRotationSolver):
     3. ``L_{n+½} = L_{n−½} + h T^G_n``, ``ω_{n+½} = I⁻¹ R(q_{n+½})ᵀ L_{n+½}``;
     4. ``q_{n+1} = normalize(q_n + h · ½ q_{n+½} ⊗ [0, ω_{n+½}])``.
 
-    Not symplectic; ``|q| = 1`` by renormalisation. ``L_{n+½}`` lives in ``solver_state`` (with
-    the offset ``h/2`` of the last step, so unequal steps kick over ``(h_prev + h)/2``). The
+    Not symplectic; ``|q| = 1`` by renormalisation. ``L_{n+½}`` lives in ``solver_state`` (its
+    three components, with the offset ``h/2`` of the last step, so unequal steps kick over
+    ``(h_prev + h)/2``). The
     user sees synchronous values ``(q_n, ω_n)`` with ``ω_{n+1} = I⁻¹ R(q_{n+1})ᵀ (L_{n+½} +
     (h/2) T^G_n)``, the torque frozen over the last half kick. Start (as del Valle et al.
     2024): ``L_{−½} = R(q₀) I ω₀ − (h/2) T^G₀``. One torque evaluation per step, at
@@ -37,10 +39,10 @@ class Fincham(AbstractRotationSolver):
     def order(self, terms):
         return 2
 
-    def init(self, terms, t0, t1, y0: State, args):
+    def init(self, terms, t0, t1, y0: ComponentState, args):
         return _fincham_start(terms, t0, t1, y0, args)
 
-    def step(self, terms, t0, t1, y0: State, args, solver_state, made_jump):
+    def step(self, terms, t0, t1, y0: ComponentState, args, solver_state, made_jump):
         return _fincham_step(terms, t0, t1, y0, args, solver_state, made_jump, midpoint=True)
 
 
@@ -57,39 +59,36 @@ class FinchamYade(AbstractRotationSolver):
     def order(self, terms):
         return 1
 
-    def init(self, terms, t0, t1, y0: State, args):
+    def init(self, terms, t0, t1, y0: ComponentState, args):
         return _fincham_start(terms, t0, t1, y0, args)
 
-    def step(self, terms, t0, t1, y0: State, args, solver_state, made_jump):
+    def step(self, terms, t0, t1, y0: ComponentState, args, solver_state, made_jump):
         return _fincham_step(terms, t0, t1, y0, args, solver_state, made_jump, midpoint=False)
 
 
-def _torque_global(terms, t0, y0: State, args):
-    return quaternion.rotate(y0.q, BodyAccess(terms).torque(t0, y0.q, y0.omega, args))
-
-
-def _fincham_start(terms, t0, t1, y0: State, args):
+def _fincham_start(terms, t0, t1, y0: ComponentState, args):
     """``(L_{−½}, h/2)`` with ``L_{−½} = R(q₀) I ω₀ − (h/2) T^G₀``."""
-    inertia = BodyAccess(terms).body.inertia
-    h = step_size(terms, t0, t1, y0.omega)
-    momentum = momentum_global(inertia, y0.q, y0.omega)
-    return momentum - (h / 2) * _torque_global(terms, t0, y0, args), h / 2
+    body, t = body_at(terms, t0, args)
+    h = step_size(terms, t0, t1, y0)
+    momentum = momentum_global(body.inertia, y0.q, y0.omega)
+    return kick(momentum, -h / 2, torque_global(body, t, y0.q, y0.omega, args)), h / 2
 
 
-def _fincham_step(terms, t0, t1, y0: State, args, solver_state, made_jump, *, midpoint: bool):
+def _fincham_step(terms, t0, t1, y0: ComponentState, args, solver_state, made_jump, *, midpoint):
     """One Fincham step; ``midpoint`` picks ``R(q_{n+½})`` (textbook) or ``R(q_n)`` (Yade)."""
-    inertia = BodyAccess(terms).body.inertia
-    h = step_size(terms, t0, t1, y0.omega)
+    body, t = body_at(terms, t0, args)
+    inertia = body.inertia
+    h = step_size(terms, t0, t1, y0)
     momentum_half, offset = restart_if_jumped(
         made_jump, lambda: _fincham_start(terms, t0, t1, y0, args), solver_state
     )
-    torque = _torque_global(terms, t0, y0, args)
-    omega_n = omega_from_momentum(inertia, y0.q, momentum_half + offset * torque)
+    torque = torque_global(body, t, y0.q, y0.omega, args)
+    omega_n = omega_from_momentum(inertia, y0.q, kick(momentum_half, offset, torque))
     q_half = euler_quaternion_step(y0.q, omega_n, h / 2)
-    momentum_half = momentum_half + (offset + h / 2) * torque
+    momentum_half = kick(momentum_half, offset + h / 2, torque)
     omega_half = omega_from_momentum(inertia, q_half if midpoint else y0.q, momentum_half)
-    q1 = quaternion.normalize(y0.q + h * quaternion.kinematics(q_half, omega_half))
-    omega1 = omega_from_momentum(inertia, q1, momentum_half + (h / 2) * torque)
-    y1 = State(q1, omega1)
+    q1 = normalise(axpy(h / 2, times_pure(q_half, omega_half), y0.q))
+    omega1 = omega_from_momentum(inertia, q1, kick(momentum_half, h / 2, torque))
+    y1 = ComponentState(q1, omega1)
     state = (momentum_half, jnp.asarray(h / 2, offset.dtype))
     return y1, None, dict(y0=y0, y1=y1), state, dfx.RESULTS.successful

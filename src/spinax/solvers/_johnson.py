@@ -2,10 +2,10 @@
 
 import diffrax as dfx
 
-from .. import quaternion
-from ..models import State
-from ._base import AbstractRotationSolver, BodyAccess, step_size
-from ._dem_common import momentum_global, omega_from_momentum
+from .._components import axpy, normalise, times_pure
+from ..models import ComponentState
+from ._base import AbstractRotationSolver, body_at, step_size
+from ._dem_common import kick, momentum_global, omega_from_momentum, torque_global
 
 
 class Johnson(AbstractRotationSolver):
@@ -31,23 +31,24 @@ class Johnson(AbstractRotationSolver):
     def order(self, terms):
         return 1
 
-    def step(self, terms, t0, t1, y0: State, args, solver_state, made_jump):
-        access = BodyAccess(terms)
-        inertia = access.body.inertia
-        h = step_size(terms, t0, t1, y0.omega)
+    def step(self, terms, t0, t1, y0: ComponentState, args, solver_state, made_jump):
+        body, _ = body_at(terms, t0, args)
+        inertia = body.inertia
+        h = step_size(terms, t0, t1, y0)
         momentum = momentum_global(inertia, y0.q, y0.omega)
 
         def rate(q):
-            # ½ [0, ω^G] ⊗ q = ½ q ⊗ [0, I⁻¹ R(q̂)ᵀ L^G] for a stage q off the unit sphere
-            omega = omega_from_momentum(inertia, quaternion.normalize(q), momentum)
-            return quaternion.kinematics(q, omega)
+            # 2 q̇ = [0, ω^G] ⊗ q = q ⊗ [0, I⁻¹ R(q̂)ᵀ L^G] for a stage q off the unit sphere
+            return times_pure(q, omega_from_momentum(inertia, normalise(q), momentum))
 
         k1 = rate(y0.q)
-        k2 = rate(y0.q + (h / 2) * k1)
-        k3 = rate(y0.q + (h / 2) * k2)
-        k4 = rate(y0.q + h * k3)
-        q1 = quaternion.normalize(y0.q + (h / 6) * (k1 + 2 * k2 + 2 * k3 + k4))
-        torque = access.torque(t1, q1, omega_from_momentum(inertia, q1, momentum), args)
-        momentum = momentum + h * quaternion.rotate(q1, torque)
-        y1 = State(q1, omega_from_momentum(inertia, q1, momentum))
+        k2 = rate(axpy(h / 4, k1, y0.q))
+        k3 = rate(axpy(h / 4, k2, y0.q))
+        k4 = rate(axpy(h / 2, k3, y0.q))
+        increment = tuple(a + 2 * b + 2 * c + d for a, b, c, d in zip(k1, k2, k3, k4, strict=True))
+        q1 = normalise(axpy(h / 12, increment, y0.q))
+        t = body_at(terms, t1, args)[1]
+        omega = omega_from_momentum(inertia, q1, momentum)
+        momentum = kick(momentum, h, torque_global(body, t, q1, omega, args))
+        y1 = ComponentState(q1, omega_from_momentum(inertia, q1, momentum))
         return y1, None, dict(y0=y0, y1=y1), None, dfx.RESULTS.successful

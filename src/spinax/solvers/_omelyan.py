@@ -2,19 +2,16 @@
 
 import diffrax as dfx
 import equinox as eqx
-import jax
 import jax.numpy as jnp
 
-from .. import quaternion
-from .._math import cross
-from ..models import State, euler_equations
-from ._base import AbstractRotationSolver, BodyAccess, step_size
-from ._dem_common import restart_if_jumped
+from .._components import axpy, dot, times_pure
+from ..models import ComponentState
+from ._base import AbstractRotationSolver, body_at, restart_if_jumped, step_size
 
 
 class Omelyan(AbstractRotationSolver):
-    """Omelyan's rigid-body leapfrog (I. P. Omelyan, Phys. Rev. E 58, 1169 (1998);
-    integrators.md §4.3; Yade's ``rotAlgorithm='Omelyan1998'``):
+    """Omelyan's rigid-body leapfrog (I. P. Omelyan, Phys. Rev. E 58, 1169 (1998); Yade's
+    ``rotAlgorithm='Omelyan1998'``):
 
     ``ω_{n+½} = ω_{n−½} + h I⁻¹ [T_n − ½ (ω_{n−½} × I ω_{n−½} + ω_{n+½} × I ω_{n+½})]``,
 
@@ -31,15 +28,20 @@ class Omelyan(AbstractRotationSolver):
     heavy top), but on a chaotic top at h = 0.05 it grows slowly (about 13x over 1e5 steps with
     3 sweeps, 3-6x with 6-12), where NoSquish's does not.
 
-    The half-step ``ω_{n+½}`` lives in ``solver_state`` (with the offset ``h/2`` of the last
-    step, so unequal steps kick over ``(h_prev + h)/2``). The user sees synchronous values
-    ``(q_n, ω_n)`` with ``ω_{n+1} = ω_{n+½} + (h/2) I⁻¹ (T_n − ω_{n+½} × I ω_{n+½})``, a
-    second-order estimate that is also the ω the torque sees at the next step. Start: ``init``
-    takes the half step backwards as del Valle et al. (2024) do, ``ω_{−½} = ω₀ − (h/2) ω̇₀``.
-    One torque evaluation per step, at ``(t_n, q_n, ω_n)``, frozen over the kick.
+    The half-step ``ω_{n+½}`` lives in ``solver_state`` (its three components, with the offset
+    ``h/2`` of the last step, so unequal steps kick over ``(h_prev + h)/2``). The user sees
+    synchronous values ``(q_n, ω_n)`` with ``ω_{n+1} = ω_{n+½} + (h/2) I⁻¹ (T_n − ω_{n+½} ×
+    I ω_{n+½})``, a second-order estimate that is also the ω the torque sees at the next step.
+    Start: ``init`` takes the half step backwards as del Valle et al. (2024) do,
+    ``ω_{−½} = ω₀ − (h/2) ω̇₀``. One torque evaluation per step, at ``(t_n, q_n, ω_n)``, frozen
+    over the kick.
+
+    The sweeps are written as ``ω' ← c + (δ/2) g(ω')`` with the gyroscopic rate
+    ``g(ω) = −I⁻¹ (ω × I ω)`` and the loop invariant ``c = ω_{n−½} + δ (I⁻¹ T_n + ½ g(ω_{n−½}))``,
+    ``δ`` the kick; the same map as the bracket above, rounded in a different order.
 
     Attributes:
-        iterations: fixed-point sweeps for ``ω_{n+½}`` (static; default 3).
+        iterations: fixed-point sweeps for ``ω_{n+½}`` (static; default 3; unrolled).
     """
 
     iterations: int = eqx.field(static=True, default=3)
@@ -47,36 +49,39 @@ class Omelyan(AbstractRotationSolver):
     def order(self, terms):
         return 2
 
-    def init(self, terms, t0, t1, y0: State, args):
+    def init(self, terms, t0, t1, y0: ComponentState, args):
         return _omelyan_start(terms, t0, t1, y0, args)
 
-    def step(self, terms, t0, t1, y0: State, args, solver_state, made_jump):
-        access = BodyAccess(terms)
-        inertia = access.body.inertia
-        h = step_size(terms, t0, t1, y0.omega)
+    def step(self, terms, t0, t1, y0: ComponentState, args, solver_state, made_jump):
+        body, t = body_at(terms, t0, args)
+        inertia = body.inertia
+        h = step_size(terms, t0, t1, y0)
         omega_old, offset = restart_if_jumped(
             made_jump, lambda: _omelyan_start(terms, t0, t1, y0, args), solver_state
         )
-        torque = access.torque(t0, y0.q, y0.omega, args)
-        kick = offset + h / 2
-        old_gyro = cross(omega_old, inertia.apply(omega_old))
-
-        def sweep(_, omega_new):
-            gyro = (old_gyro + cross(omega_new, inertia.apply(omega_new))) / 2
-            return omega_old + kick * inertia.solve(torque - gyro)
-
-        omega_half = jax.lax.fori_loop(0, self.iterations, sweep, omega_old)
-        a = (h * h / 16) * jnp.sum(omega_half * omega_half, axis=-1, keepdims=True)
-        q1 = ((1 - a) * y0.q + h * quaternion.kinematics(y0.q, omega_half)) / (1 + a)
-        omega1 = omega_half + (h / 2) * euler_equations(inertia, omega_half, torque)
-        y1 = State(q1, omega1)
+        torque = body.torque(t, y0.q, y0.omega, args)
+        delta = offset + h / 2
+        start = axpy(delta / 2, inertia.euler(omega_old, None), omega_old)
+        if torque is not None:
+            start = axpy(delta, inertia.solve(torque), start)
+        omega_half = omega_old
+        for _ in range(self.iterations):
+            omega_half = axpy(delta / 2, inertia.euler(omega_half, None), start)
+        a = (h * h / 16) * dot(omega_half, omega_half)
+        reciprocal = 1 / (1 + a)
+        rate = times_pure(y0.q, omega_half)
+        q1 = tuple(
+            ((1 - a) * x + (h / 2) * r) * reciprocal for x, r in zip(y0.q, rate, strict=True)
+        )
+        omega1 = axpy(h / 2, inertia.euler(omega_half, torque), omega_half)
+        y1 = ComponentState(q1, omega1)
         state = (omega_half, jnp.asarray(h / 2, offset.dtype))
         return y1, None, dict(y0=y0, y1=y1), state, dfx.RESULTS.successful
 
 
-def _omelyan_start(terms, t0, t1, y0: State, args):
+def _omelyan_start(terms, t0, t1, y0: ComponentState, args):
     """``(ω_{−½}, h/2)`` with ``ω_{−½} = ω₀ − (h/2) ω̇(t₀, q₀, ω₀)``."""
-    access = BodyAccess(terms)
-    h = step_size(terms, t0, t1, y0.omega)
-    torque = access.torque(t0, y0.q, y0.omega, args)
-    return y0.omega - (h / 2) * euler_equations(access.body.inertia, y0.omega, torque), h / 2
+    body, t = body_at(terms, t0, args)
+    h = step_size(terms, t0, t1, y0)
+    omega_dot = body.omega_dot(t, y0.q, y0.omega, args)
+    return axpy(-h / 2, omega_dot, y0.omega), h / 2

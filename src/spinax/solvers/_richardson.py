@@ -2,14 +2,15 @@
 
 import diffrax as dfx
 
-from .. import quaternion
-from ..models import State
-from ._base import AbstractRotationSolver, BodyAccess, step_size
+from .._components import normalise
+from ..models import ComponentState
+from ._base import AbstractRotationSolver, body_at, restart_if_jumped, step_size
 from ._dem_common import (
     euler_quaternion_step,
+    kick,
     momentum_global,
     omega_from_momentum,
-    restart_if_jumped,
+    torque_global,
 )
 
 
@@ -29,37 +30,41 @@ class Richardson(AbstractRotationSolver):
     manual recommends the ``/nve`` NO_SQUISH styles for energy conservation). ``|q| = 1`` by
     renormalisation. As in LAMMPS the end-of-step torque is reused for the next half kick
     (first same as last), so one torque evaluation per step: ``solver_state`` holds ``T^G_n``
-    (recomputed after a jump). The torque at ``t_{n+1}`` sees ``ω^B = I⁻¹ R(q_{n+1})ᵀ L``, the
-    half-kicked momentum, as a velocity-Verlet force loop does.
+    (three components, ``None`` for a torque-free body; recomputed after a jump). The torque
+    at ``t_{n+1}`` sees ``ω^B = I⁻¹ R(q_{n+1})ᵀ L``, the half-kicked momentum, as a
+    velocity-Verlet force loop does.
     """
 
     def order(self, terms):
         return 2
 
-    def init(self, terms, t0, t1, y0: State, args):
+    def init(self, terms, t0, t1, y0: ComponentState, args):
         return _torque_global(terms, t0, y0, args)
 
-    def step(self, terms, t0, t1, y0: State, args, solver_state, made_jump):
-        inertia = BodyAccess(terms).body.inertia
-        h = step_size(terms, t0, t1, y0.omega)
+    def step(self, terms, t0, t1, y0: ComponentState, args, solver_state, made_jump):
+        body, _ = body_at(terms, t0, args)
+        inertia = body.inertia
+        h = step_size(terms, t0, t1, y0)
         torque = restart_if_jumped(
             made_jump, lambda: _torque_global(terms, t0, y0, args), solver_state
         )
-        momentum = momentum_global(inertia, y0.q, y0.omega) + (h / 2) * torque
+        momentum = kick(momentum_global(inertia, y0.q, y0.omega), h / 2, torque)
 
         def omega(q):
             return omega_from_momentum(inertia, q, momentum)
 
-        q_full = euler_quaternion_step(y0.q, omega(y0.q), h)
-        q_half = euler_quaternion_step(y0.q, omega(y0.q), h / 2)
+        omega0 = omega(y0.q)
+        q_full = euler_quaternion_step(y0.q, omega0, h)
+        q_half = euler_quaternion_step(y0.q, omega0, h / 2)
         q_half = euler_quaternion_step(q_half, omega(q_half), h / 2)
-        q1 = quaternion.normalize(2 * q_half - q_full)
-        torque1 = _torque_global(terms, t1, State(q1, omega(q1)), args)
-        momentum = momentum + (h / 2) * torque1
-        y1 = State(q1, omega_from_momentum(inertia, q1, momentum))
+        q1 = normalise(tuple(2 * a - b for a, b in zip(q_half, q_full, strict=True)))
+        torque1 = _torque_global(terms, t1, ComponentState(q1, omega(q1)), args)
+        momentum = kick(momentum, h / 2, torque1)
+        y1 = ComponentState(q1, omega_from_momentum(inertia, q1, momentum))
         return y1, None, dict(y0=y0, y1=y1), torque1, dfx.RESULTS.successful
 
 
-def _torque_global(terms, t, y: State, args):
-    """``T^G = R T^B(t, q, ω)``."""
-    return quaternion.rotate(y.q, BodyAccess(terms).torque(t, y.q, y.omega, args))
+def _torque_global(terms, t, y: ComponentState, args):
+    """``T^G = R T^B(t, q, ω)`` at the solver time ``t`` (``None`` for a torque-free body)."""
+    body, t_physical = body_at(terms, t, args)
+    return torque_global(body, t_physical, y.q, y.omega, args)

@@ -2,9 +2,10 @@
 
 import diffrax as dfx
 
-from .. import quaternion
-from ..models import State, euler_equations
-from ._base import AbstractRotationSolver, BodyAccess, step_size
+from .._components import axpy, exp, multiply, rotate, scale
+from ..models import ComponentState
+from ._base import AbstractRotationSolver, body_at
+from ._dem_common import explicit_start
 from ._lie import translate
 
 
@@ -27,15 +28,12 @@ class ZhaoVanWachem(AbstractRotationSolver):
     def order(self, terms):
         return 2
 
-    def step(self, terms, t0, t1, y0: State, args, solver_state, made_jump):
-        access = BodyAccess(terms)
-        inertia = access.body.inertia
-        h = step_size(terms, t0, t1, y0.omega)
-        omega_dot = euler_equations(inertia, y0.omega, access.torque(t0, y0.q, y0.omega, args))
-        omega_half = y0.omega + (h / 2) * omega_dot
-        q_half = translate(y0.q, (h / 2) * (y0.omega + (h / 4) * omega_dot))
-        torque_half = access.torque((t0 + t1) / 2, q_half, omega_half, args)
-        omega_dot_half = euler_equations(inertia, omega_half, torque_half)
-        rotation = quaternion.from_rotvec(h * quaternion.rotate(q_half, omega_half))
-        y1 = State(quaternion.multiply(rotation, y0.q), y0.omega + h * omega_dot_half)
+    def step(self, terms, t0, t1, y0: ComponentState, args, solver_state, made_jump):
+        body, h, _, omega_dot = explicit_start(terms, t0, t1, y0, args)
+        omega_half = axpy(h / 2, omega_dot, y0.omega)
+        q_half = translate(y0.q, scale(h / 2, axpy(h / 4, omega_dot, y0.omega)))
+        t_half = body_at(terms, (t0 + t1) / 2, args)[1]
+        omega_dot_half = body.omega_dot(t_half, q_half, omega_half, args)
+        rotation = exp(scale(h, rotate(q_half, omega_half)))
+        y1 = ComponentState(multiply(rotation, y0.q), axpy(h, omega_dot_half, y0.omega))
         return y1, None, dict(y0=y0, y1=y1), None, dfx.RESULTS.successful
