@@ -15,7 +15,6 @@ import numpy as np
 import pytest
 
 from spinax import State, quaternion, solvers
-from spinax._renormalise import Renormalise
 from spinax.scenes.del_valle import (
     OMEGA0,
     analytic_omega,
@@ -53,7 +52,7 @@ CASES = {
     "Seelen": (solvers.Seelen(), DTS, 2, 2, None),
     "Richardson": (solvers.Richardson(), DTS, 2, 2, None),
     "RK4": (
-        Renormalise(solvers.RK4()),
+        solvers.Renormalise(solvers.RK4()),
         DTS_RK4,
         4,
         4,

@@ -28,6 +28,7 @@ from spinax import (
     quaternion,
     solvers,
 )
+from spinax.models import ComponentState
 from spinax.scenes.del_valle import run_fixed_steps
 
 ALL = {
@@ -176,12 +177,13 @@ def test_unequal_steps_and_backward_time(name):
 
     @jax.jit
     def there_and_back():
+        start = ComponentState.from_state(y0)
         forward = dfx.diffeqsolve(
-            term, solver, ts[0], ts[-1], None, y0, stepsize_controller=dfx.StepTo(ts)
+            term, solver, ts[0], ts[-1], None, start, stepsize_controller=dfx.StepTo(ts)
         )
         y1 = jax.tree_util.tree_map(lambda x: x[-1], forward.ys)
         back = dfx.diffeqsolve(term, solver, ts[-1], 0.0, -0.01, y1, max_steps=1000)
-        return y1, jax.tree_util.tree_map(lambda x: x[-1], back.ys)
+        return y1.to_state(), jax.tree_util.tree_map(lambda x: x[-1], back.ys).to_state()
 
     reference = _unequal_reference()
     y1, y_back = there_and_back()
@@ -213,7 +215,7 @@ def test_integrate_saves_synchronous_states():
 def _energy_errors(solver, steps=100_000, h=0.01):
     body = heavy_top()
     terms = RigidBodyTerm(body)
-    y0 = State(Q0, OMEGA0)
+    y0 = ComponentState.from_state(State(Q0, OMEGA0))
     e0 = energy(Q0, OMEGA0)
 
     @jax.jit
@@ -221,7 +223,8 @@ def _energy_errors(solver, steps=100_000, h=0.01):
         def advance(carry, i):
             y, s = carry
             y, _, _, s, _ = solver.step(terms, i * h, (i + 1) * h, y, None, s, False)
-            return (y, s), jnp.abs(energy(y.q, y.omega) - e0)
+            state = y.to_state()
+            return (y, s), jnp.abs(energy(state.q, state.omega) - e0)
 
         start = (y0, solver.init(terms, 0.0, h, y0, None))
         return jax.lax.scan(advance, start, jnp.arange(steps, dtype=jnp.float64))[1]
@@ -297,10 +300,10 @@ def test_reverse_mode_gradient_through_diffeqsolve(name):
             0.0,
             0.5,
             0.05,
-            State(Q0, p[:3]),
+            ComponentState.from_state(State(Q0, p[:3])),
             saveat=dfx.SaveAt(t1=True),
             adjoint=dfx.RecursiveCheckpointAdjoint(),
         )
-        return _objective(jax.tree_util.tree_map(lambda x: x[-1], solution.ys))
+        return _objective(jax.tree_util.tree_map(lambda x: x[-1], solution.ys).to_state())
 
     _check_gradient(loss)

@@ -25,7 +25,7 @@ from jaxtyping import Array, Float
 
 from .. import quaternion
 from ..dynamics import RigidBodyTerm
-from ..models import BodyTorque, PrincipalMoments, RigidBody, State
+from ..models import BodyTorque, ComponentState, PrincipalMoments, RigidBody, State
 
 DENSITY = 7750.0
 RADIUS = 0.05
@@ -94,13 +94,16 @@ def del_valle_cylinder(torque: float = TORQUE) -> tuple[RigidBody, State, tuple[
 def run_fixed_steps(solver, body: RigidBody, state0: State, dt, steps, args=None):
     """``steps`` fixed steps of ``dt`` from t = 0 by manual stepping (``solver.init``/``step``).
 
-    ``dt`` and ``steps`` may be traced, so one compilation serves every step size. Returns the
-    final ``State`` and the final ``solver_state`` (leapfrog schemes keep half-step data there).
-    Step ``i`` runs from ``i dt`` to ``(i + 1) dt``, so the end time is exactly ``steps · dt``.
+    The solver steps the ``ComponentState`` of ``state0`` (converted once here, and back at the
+    end, as ``spinax.integrate`` does). ``dt`` and ``steps`` may be traced, so one compilation
+    serves every step size. Returns the final ``State`` and the final ``solver_state``
+    (leapfrog schemes keep half-step data there, as component tuples). Step ``i`` runs from
+    ``i dt`` to ``(i + 1) dt``, so the end time is exactly ``steps · dt``.
     """
     terms = RigidBodyTerm(body)
     dt = jnp.asarray(dt, state0.omega.dtype)
-    solver_state = solver.init(terms, 0 * dt, dt, state0, args)
+    y0 = ComponentState.from_state(state0)
+    solver_state = solver.init(terms, 0 * dt, dt, y0, args)
 
     def advance(i, carry):
         y, s = carry
@@ -108,7 +111,8 @@ def run_fixed_steps(solver, body: RigidBody, state0: State, dt, steps, args=None
         y, _, _, s, _ = solver.step(terms, t, t + dt, y, args, s, False)
         return y, s
 
-    return jax.lax.fori_loop(0, steps, advance, (state0, solver_state))
+    y, solver_state = jax.lax.fori_loop(0, steps, advance, (y0, solver_state))
+    return y.to_state(), solver_state
 
 
 def relative_l1(x: Float[Array, "... n"], reference: Float[Array, "... n"]) -> Float[Array, "..."]:
@@ -138,7 +142,10 @@ def _errors(solver, dts, t_error):
         e_q.append(min(float(relative_l1(y.q, q)), float(relative_l1(-y.q, q))))
         e_omega.append(float(relative_l1(y.omega, analytic_omega(t))))
         staggered = isinstance(solver, _staggered_omega())
-        half = relative_l1(solver_state[0], analytic_omega(t - dt / 2)) if staggered else np.nan
+        if staggered:
+            half = relative_l1(jnp.stack(solver_state[0], -1), analytic_omega(t - dt / 2))
+        else:
+            half = np.nan
         e_half.append(float(half))
     return np.array(e_q), np.array(e_omega), np.array(e_half), times
 
