@@ -4,9 +4,8 @@ A steel cylinder spun up by a constant body torque; relative L1 errors of q and 
 Each scheme's convergence slope must match the paper's (first order: DirectEuler, Buss, Johnson,
 FinchamYade; second: Omelyan, SpiralLeapfrog's q; third: Spiral's ω; fourth: RK4), and where our
 scheme is the one the authors ran, the error itself must match their data
-(``Data/Latex_dt_error.csv`` at commit 8b888cd of github.com/cdelv/AlgorithmsForRotationalMotion,
-the values quoted in integrators.md §7.1). Four of the paper's 20 step sizes here; the full table is
-``python -m spinax.scenes.del_valle``.
+(``Data/Latex_dt_error.csv`` at commit 8b888cd of github.com/cdelv/AlgorithmsForRotationalMotion).
+Four of the paper's 20 step sizes here; the full table is ``python -m spinax.scenes.del_valle``.
 """
 
 import diffrax as dfx
@@ -67,7 +66,7 @@ def slope(dts, e):
 
 
 def test_cylinder_moments_known_values():
-    # integrators.md §7.1: M = 9.130254 kg, I_x = ½MR², I_y = I_z = MH²/12 + MR²/4 = 2 I_x
+    # M = 9.130254 kg, I_x = ½MR², I_y = I_z = MH²/12 + MR²/4 = 2 I_x
     axial, transverse, other = cylinder_moments()
     np.testing.assert_allclose(axial, 0.011412817, rtol=1e-8)
     np.testing.assert_allclose(transverse, 0.022825634, rtol=1e-8)
@@ -90,7 +89,7 @@ def test_analytic_omega_solves_euler_equations():
         max_steps=100_000,
     )
     np.testing.assert_allclose(analytic_omega(ts), solution.ys, rtol=1e-10, atol=1e-11)
-    # ω_x reaches 87.9 rad/s at t = 2 s (integrators.md §7.1)
+    # ω_x reaches 87.9 rad/s at t = 2 s: ω_x0 + τ t / I_x
     np.testing.assert_allclose(analytic_omega(2.0)[0], 87.92, atol=0.01)
 
 

@@ -246,7 +246,7 @@ def test_reversible_leapfrogs_have_no_energy_drift(name):
 
 def test_synchronous_spiral_energy_drifts():
     # the control: with an orientation-dependent torque synchronous SPIRAL is first order
-    # and not reversible, and its energy error grows (integrators.md §4.8, §7.4)
+    # and not reversible, and its energy error grows (del Valle et al. 2024 use a constant torque)
     first, last = _energy_errors(ALL["Spiral"](), steps=20_000)
     assert last > 2 * first, (first, last)
 

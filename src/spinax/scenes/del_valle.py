@@ -3,7 +3,7 @@
 C. A. del Valle, V. Angelidakis, S. Roy, J. D. Muñoz & T. Pöschel, "SPIRAL: An efficient
 algorithm for the integration of the equation of rotational motion", Comput. Phys. Commun. 297,
 109077 (2024), benchmark of their Fig./Table of errors against dt (data in
-github.com/cdelv/AlgorithmsForRotationalMotion, ``Data/Latex_dt_error.csv``; integrators.md §7.1):
+github.com/cdelv/AlgorithmsForRotationalMotion, ``Data/Latex_dt_error.csv``):
 a solid steel cylinder (ρ = 7750 kg/m³, R = 0.05 m, H = 0.15 m, symmetry axis = body x),
 ``q(0) = 1``, ``ω^B(0) = (0.3, −0.9, 0.6)`` rad/s, body torque ``(0.5, 0, 0)`` N·m,
 ``t ∈ [0, 2]`` s.
@@ -47,7 +47,7 @@ def cylinder_moments() -> tuple[float, float, float]:
 def analytic_omega(t: Float[Array, "*times"], torque: float = TORQUE) -> Float[Array, "*times 3"]:
     """The exact ``ω^B(t)``: ``ω_x = ω_x0 + τ t / I_x`` and ``(ω_y, ω_z)`` turned by ``−φ(t)``,
     ``φ = ((I_⊥ − I_x)/I_⊥)(ω_x0 t + τ t²/(2 I_x))`` (Euler's equations with ``I_y = I_z`` and
-    the torque on the symmetry axis; del Valle et al. 2024, integrators.md §7.1)."""
+    the torque on the symmetry axis; del Valle et al. 2024)."""
     axial, transverse, _ = cylinder_moments()
     t = jnp.asarray(t)
     wx0, wy0, wz0 = OMEGA0

@@ -17,7 +17,7 @@ from ._dem_common import (
 
 class Fincham(AbstractRotationSolver):
     """Fincham's leapfrog, the second-order textbook form (D. Fincham, Mol. Simul. 8, 165
-    (1992); the explicit form quoted from Allen & Tildesley; integrators.md §4.2). With the
+    (1992); the explicit form quoted from Allen & Tildesley). With the
     global angular momentum ``L^G`` at half steps and ``q`` at whole steps:
 
     1. ``L_n = L_{n−½} + (h/2) T^G_n``, ``ω_n = I⁻¹ R(q_n)ᵀ L_n``;
@@ -49,11 +49,10 @@ class Fincham(AbstractRotationSolver):
 class FinchamYade(AbstractRotationSolver):
     """Fincham's leapfrog as Yade implements it (``rotAlgorithm='Fincham1992'``, Yade
     ``pkg/dem/NewtonIntegrator.cpp``; also del Valle et al. 2024's "Fincham"): the same steps
-    as ``Fincham`` except that step 3 converts ``L_{n+½}`` to the body frame with the
-    whole-step orientation, ``ω_{n+½} = I⁻¹ R(q_n)ᵀ L_{n+½}``. That makes the scheme **first
-    order** in q and ω (integrators.md §4.2: measured q-error ratio 8.6 for h 0.1 → 0.0125;
-    del Valle et al.'s data slope 1.00). Same solver state, start and synchronous output as
-    ``Fincham``.
+    as ``Fincham`` except that step 3 converts ``L_{n+½}`` to the body frame with the whole-step
+    orientation, ``ω_{n+½} = I⁻¹ R(q_n)ᵀ L_{n+½}``. That makes the scheme **first order** in q and ω
+    (del Valle et al.'s data: slope 1.00; the solver battery measures 1). Same solver state, start
+    and synchronous output as ``Fincham``.
     """
 
     def order(self, terms):

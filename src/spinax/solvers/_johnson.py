@@ -12,7 +12,7 @@ class Johnson(AbstractRotationSolver):
     """**Reconstructed**: the quaternion scheme of S. M. Johnson, J. R. Williams & B. K. Cook,
     Int. J. Numer. Meth. Engng 74, 1303 (2008), in the form del Valle et al. (2024) benchmark
     as "Johnson" (their notebook ``Rotational_Algorithms_Comparison``, following the PFC
-    manual). The paper's own update formulas could not be retrieved (integrators.md §4.5), so
+    manual). The paper's own update formulas could not be retrieved, so
     this is that reading, not a check against the paper:
 
     1. classical RK4 on ``q̇ = ½ [0, ω^G(q)] ⊗ q`` with ``ω^G(q) = R(q) I⁻¹ R(q)ᵀ L^G₀`` (the

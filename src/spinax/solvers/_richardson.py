@@ -16,7 +16,7 @@ from ._dem_common import (
 
 class Richardson(AbstractRotationSolver):
     """The rotation update of LAMMPS ``fix rigid`` / ``fix rigid/small`` / ``fix nve/asphere``
-    (``MathExtra::richardson`` in ``src/math_extra.cpp``; integrators.md §4.1). With the global
+    (``MathExtra::richardson`` in ``src/math_extra.cpp``). With the global
     angular momentum ``L^G`` and ``ω^B(q) = I⁻¹ R(q)ᵀ L^G``:
 
     1. half kick ``L ← L^G_n + (h/2) T^G_n``;
@@ -26,7 +26,7 @@ class Richardson(AbstractRotationSolver):
     4. ``q_{n+1} = normalize(2 q_half − q_full)`` (Richardson extrapolation);
     5. torque at ``(t_{n+1}, q_{n+1})``, half kick ``L^G_{n+1} = L + (h/2) T^G_{n+1}``.
 
-    Second order (integrators.md measured 1.95–2.2), not symplectic (energy drifts; the LAMMPS
+    Second order (the solver battery measures it), not symplectic (energy drifts; the LAMMPS
     manual recommends the ``/nve`` NO_SQUISH styles for energy conservation). ``|q| = 1`` by
     renormalisation. As in LAMMPS the end-of-step torque is reused for the next half kick
     (first same as last), so one torque evaluation per step: ``solver_state`` holds ``T^G_n``

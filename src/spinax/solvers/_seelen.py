@@ -12,8 +12,8 @@ from ._lie import translate
 class Seelen(AbstractRotationSolver):
     """**Reconstructed**: the improved quaternion integration scheme of L. J. H. Seelen,
     J. T. Padding & J. A. M. Kuipers, Acta Mech. (2016), doi 10.1007/s00707-016-1670-x.
-    The step below follows integrators.md §4.7, which rebuilt it from a third-party
-    implementation labelled "improved PCDM leapfrog"; it has not been checked against the
+    The step below was rebuilt from a third-party implementation labelled "improved PCDM
+    leapfrog"; it has not been checked against the
     paper. With q and ω at half steps and ``f(ω, T) = I⁻¹ (T − ω × I ω)``:
 
     1. ``ω_¾ = ω_{n+½} + (h/4) ω̇_n``; predictor ``q'_{n+1} = q_{n+½} ⊗ Exp((h/2) ω_¾)``;
@@ -21,7 +21,7 @@ class Seelen(AbstractRotationSolver):
     3. the torque at ``(t_{n+1}, q'_{n+1}, ω'_{n+1})``, ``ω̇_{n+1} = f(ω'_{n+1}, T_{n+1})``;
     4. ``ω_{n+3/2} = ω_{n+½} + h ω̇_{n+1}``, ``q_{n+3/2} = Exp(h R(q'_{n+1}) ω'_{n+1}) ⊗ q_{n+½}``.
 
-    Second order in q and ω (integrators.md measured 2.01–2.04), one torque evaluation per step
+    Second order in q and ω (the solver battery measures it), one torque evaluation per step
     at the whole step, unit norm by construction. ``solver_state`` holds ``(q_{n+½}, ω_{n+½},
     ω̇_n)`` (component tuples) and the offset ``δ`` of the half step after ``t_n``; for
     unequal steps the predictor spans ``h − δ``. The user sees the synchronous predictor

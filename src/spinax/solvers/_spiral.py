@@ -12,17 +12,17 @@ from ._lie import translate
 
 class Spiral(AbstractRotationSolver):
     """SPIRAL, synchronous form (del Valle, Angelidakis, Roy, Muñoz & Pöschel, Comput. Phys.
-    Commun. 297, 109077 (2024); as in JaxDEM's ``Spiral``; integrators.md §4.8):
+    Commun. 297, 109077 (2024); as in JaxDEM's ``Spiral``):
 
     ``q₁ = q₀ ⊗ Exp(h ω₀) ⊗ Exp(½ h² ω̇₀)`` with ``ω̇₀ = I⁻¹ (T₀ − ω₀ × I ω₀)``, and ``ω₁`` from
     one SSPRK3 step of Euler's equations.
 
-    The torque is evaluated once, at ``(t₀, q₀, ω₀)``, and frozen during the step (also inside
-    the SSPRK3 stages). Hence the orders: ω is third order and q second order when the torque is
-    zero or constant in the body frame (the paper's claim and its benchmark), but with a torque
-    that depends on the orientation or time the scheme is **first order** and its energy drifts
-    (integrators.md §4.8). ``order()`` reports 1, the order for a general torque. Unit norm by
-    construction (products of exponentials); one torque evaluation per step.
+    The torque is evaluated once, at ``(t₀, q₀, ω₀)``, and frozen during the step (also inside the
+    SSPRK3 stages). Hence the orders: ω is third order and q second order when the torque is zero or
+    constant in the body frame (the paper's claim and its benchmark), but with a torque that depends
+    on the orientation or time the scheme is **first order** and its energy drifts (the solver
+    battery and tests/test_dem_solvers.py show both). ``order()`` reports 1, the order for a general
+    torque. Unit norm by construction (products of exponentials); one torque evaluation per step.
     """
 
     def order(self, terms):

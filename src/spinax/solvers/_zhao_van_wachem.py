@@ -11,7 +11,7 @@ from ._lie import translate
 
 class ZhaoVanWachem(AbstractRotationSolver):
     """PCDM (F. Zhao & B. G. M. van Wachem, Acta Mech. 224, 3091 (2013); the form of
-    QuaternionIntegrator.jl and Kratos' ``QuaternionIntegrationScheme``; integrators.md §4.6).
+    QuaternionIntegrator.jl and Kratos' ``QuaternionIntegrationScheme``).
     Synchronous; with ``f(ω, T) = I⁻¹ (T − ω × I ω)`` in the body frame:
 
     1. ``ω̇₀ = f(ω₀, T(t₀, q₀, ω₀))``; ``ω_¼ = ω₀ + (h/4) ω̇₀``, ``ω_½ = ω₀ + (h/2) ω̇₀``;
