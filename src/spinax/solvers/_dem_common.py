@@ -73,12 +73,8 @@ def ssprk3(
     """
     k1 = scale(h, inertia.euler(omega, torque))
     k2 = scale(h, inertia.euler(axpy(1, k1, omega), torque))
-    k3 = scale(
-        h,
-        inertia.euler(
-            tuple(w + (a + b) / 4 for w, a, b in zip(omega, k1, k2, strict=True)), torque
-        ),
-    )
+    stage3 = tuple(w + (a + b) / 4 for w, a, b in zip(omega, k1, k2, strict=True))
+    k3 = scale(h, inertia.euler(stage3, torque))
     return tuple(w + (a + b + 4 * c) / 6 for w, a, b, c in zip(omega, k1, k2, k3, strict=True))
 
 
