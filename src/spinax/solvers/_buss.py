@@ -39,7 +39,7 @@ class Buss(AbstractRotationSolver):
         correction = cross(omega_dot, y0.omega)
         omega_bar = axpy(h * h / 12, correction, axpy(h / 2, omega_dot, y0.omega))
         rotation = exp(scale(h, omega_bar))
-        momentum = kick(body.inertia.apply(y0.omega), h, torque)
+        momentum = kick(body.inertia.apply(y0.omega), torque, h)
         omega1 = body.inertia.solve(rotate_inverse(rotation, momentum))
         y1 = ComponentState(multiply(y0.q, rotation), omega1)
         return y1, None, dict(y0=y0, y1=y1), None, dfx.RESULTS.successful

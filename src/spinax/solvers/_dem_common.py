@@ -39,9 +39,10 @@ def explicit_start(
     return body, h, torque, body.inertia.euler(y0.omega, torque)
 
 
-def kick(x: Vec, delta: Float[Array, ""], torque: Torque) -> Vec:
-    """``x + δ T`` (an angular momentum kicked by a torque impulse); ``x`` for ``T = None``."""
-    return x if torque is None else axpy(delta, torque, x)
+def kick(momentum: Vec, torque: Torque, delta: Float[Array, ""]) -> Vec:
+    """``L ← L + δ T``: an angular momentum (either frame) kicked by a torque impulse in the
+    same frame; nothing for ``torque=None``."""
+    return momentum if torque is None else axpy(delta, torque, momentum)
 
 
 def torque_global(

@@ -70,7 +70,7 @@ def _fincham_start(terms, t0, t1, y0: ComponentState, args):
     body, t = body_at(terms, t0, args)
     h = step_size(terms, t0, t1, y0)
     momentum = momentum_global(body.inertia, y0.q, y0.omega)
-    return kick(momentum, -h / 2, torque_global(body, t, y0.q, y0.omega, args)), h / 2
+    return kick(momentum, torque_global(body, t, y0.q, y0.omega, args), -h / 2), h / 2
 
 
 def _fincham_step(terms, t0, t1, y0: ComponentState, args, solver_state, made_jump, *, midpoint):
@@ -82,12 +82,12 @@ def _fincham_step(terms, t0, t1, y0: ComponentState, args, solver_state, made_ju
         made_jump, lambda: _fincham_start(terms, t0, t1, y0, args), solver_state
     )
     torque = torque_global(body, t, y0.q, y0.omega, args)
-    omega_n = omega_from_momentum(inertia, y0.q, kick(momentum_half, offset, torque))
+    omega_n = omega_from_momentum(inertia, y0.q, kick(momentum_half, torque, offset))
     q_half = euler_quaternion_step(y0.q, omega_n, h / 2)
-    momentum_half = kick(momentum_half, offset + h / 2, torque)
+    momentum_half = kick(momentum_half, torque, offset + h / 2)
     omega_half = omega_from_momentum(inertia, q_half if midpoint else y0.q, momentum_half)
     q1 = normalise(axpy(h / 2, times_pure(q_half, omega_half), y0.q))
-    omega1 = omega_from_momentum(inertia, q1, kick(momentum_half, h / 2, torque))
+    omega1 = omega_from_momentum(inertia, q1, kick(momentum_half, torque, h / 2))
     y1 = ComponentState(q1, omega1)
     state = (momentum_half, jnp.asarray(h / 2, offset.dtype))
     return y1, None, dict(y0=y0, y1=y1), state, dfx.RESULTS.successful

@@ -49,6 +49,6 @@ class Johnson(AbstractRotationSolver):
         q1 = normalise(axpy(h / 12, increment, y0.q))
         t = body_at(terms, t1, args)[1]
         omega = omega_from_momentum(inertia, q1, momentum)
-        momentum = kick(momentum, h, torque_global(body, t, q1, omega, args))
+        momentum = kick(momentum, torque_global(body, t, q1, omega, args), h)
         y1 = ComponentState(q1, omega_from_momentum(inertia, q1, momentum))
         return y1, None, dict(y0=y0, y1=y1), None, dfx.RESULTS.successful

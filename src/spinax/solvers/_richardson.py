@@ -48,7 +48,7 @@ class Richardson(AbstractRotationSolver):
         torque = restart_if_jumped(
             made_jump, lambda: _torque_global(terms, t0, y0, args), solver_state
         )
-        momentum = kick(momentum_global(inertia, y0.q, y0.omega), h / 2, torque)
+        momentum = kick(momentum_global(inertia, y0.q, y0.omega), torque, h / 2)
 
         def omega(q):
             return omega_from_momentum(inertia, q, momentum)
@@ -59,7 +59,7 @@ class Richardson(AbstractRotationSolver):
         q_half = euler_quaternion_step(q_half, omega(q_half), h / 2)
         q1 = normalise(tuple(2 * a - b for a, b in zip(q_half, q_full, strict=True)))
         torque1 = _torque_global(terms, t1, ComponentState(q1, omega(q1)), args)
-        momentum = kick(momentum, h / 2, torque1)
+        momentum = kick(momentum, torque1, h / 2)
         y1 = ComponentState(q1, omega_from_momentum(inertia, q1, momentum))
         return y1, None, dict(y0=y0, y1=y1), torque1, dfx.RESULTS.successful
 
