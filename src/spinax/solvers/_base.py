@@ -8,8 +8,10 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Float, Real
 
+from .._components import Vec, axpy
 from ..dynamics import BodyQuery
 from ..models import AbstractDiagonalInertia, ComponentBody, ComponentState
+from ..models._inertia_components import Torque
 from ._interpolation import SlerpInterpolation
 
 
@@ -72,6 +74,12 @@ def step_size(terms, t0, t1, y0: ComponentState) -> Float[Array, ""]:
             "use spinax.integrate, which converts"
         )
     return jnp.asarray(terms.contr(t0, t1)).astype(y0.omega[0].dtype)
+
+
+def kick(momentum: Vec, torque: Torque, delta: Float[Array, ""]) -> Vec:
+    """``L ← L + δ T``: an angular momentum (either frame) kicked by a torque impulse in the
+    same frame; nothing for ``torque=None`` (a torque-free body)."""
+    return momentum if torque is None else axpy(delta, torque, momentum)
 
 
 def is_principal(inertia) -> bool:

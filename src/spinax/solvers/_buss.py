@@ -4,8 +4,8 @@ import diffrax as dfx
 
 from .._components import axpy, cross, exp, multiply, rotate_inverse, scale
 from ..models import ComponentState
-from ._base import AbstractRotationSolver
-from ._dem_common import explicit_start, kick
+from ._base import AbstractRotationSolver, kick
+from ._dem_common import explicit_start
 
 
 class Buss(AbstractRotationSolver):

@@ -21,7 +21,7 @@ from jaxtyping import Array, Float, Real
 from .._components import Quat, Vec, axpy, normalise, rotate, rotate_inverse, scale, times_pure
 from ..models import ComponentBody, ComponentState
 from ..models._inertia_components import AbstractInertiaComponents, Torque
-from ._base import body_at, restart_if_jumped, step_size  # noqa: F401 (TEMPORARY re-export)
+from ._base import body_at, step_size
 
 
 def explicit_start(
@@ -37,12 +37,6 @@ def explicit_start(
     torque = body.torque(t, y0.q, y0.omega, args)
     h = step_size(terms, t0, t1, y0)
     return body, h, torque, body.inertia.euler(y0.omega, torque)
-
-
-def kick(momentum: Vec, torque: Torque, delta: Float[Array, ""]) -> Vec:
-    """``L ← L + δ T``: an angular momentum (either frame) kicked by a torque impulse in the
-    same frame; nothing for ``torque=None``."""
-    return momentum if torque is None else axpy(delta, torque, momentum)
 
 
 def torque_global(

@@ -5,10 +5,9 @@ import jax.numpy as jnp
 
 from .._components import axpy, normalise, times_pure
 from ..models import ComponentState
-from ._base import AbstractRotationSolver, body_at, restart_if_jumped, step_size
+from ._base import AbstractRotationSolver, body_at, kick, restart_if_jumped, step_size
 from ._dem_common import (
     euler_quaternion_step,
-    kick,
     momentum_global,
     omega_from_momentum,
     torque_global,

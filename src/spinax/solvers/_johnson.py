@@ -4,8 +4,8 @@ import diffrax as dfx
 
 from .._components import axpy, normalise, times_pure
 from ..models import ComponentState
-from ._base import AbstractRotationSolver, body_at, step_size
-from ._dem_common import kick, momentum_global, omega_from_momentum, torque_global
+from ._base import AbstractRotationSolver, body_at, kick, step_size
+from ._dem_common import momentum_global, omega_from_momentum, torque_global
 
 
 class Johnson(AbstractRotationSolver):

@@ -4,10 +4,9 @@ import diffrax as dfx
 
 from .._components import normalise
 from ..models import ComponentState
-from ._base import AbstractRotationSolver, body_at, restart_if_jumped, step_size
+from ._base import AbstractRotationSolver, body_at, kick, restart_if_jumped, step_size
 from ._dem_common import (
     euler_quaternion_step,
-    kick,
     momentum_global,
     omega_from_momentum,
     torque_global,

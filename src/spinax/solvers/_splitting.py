@@ -6,10 +6,10 @@ from typing import Any, ClassVar
 import diffrax as dfx
 from jaxtyping import Array, Float
 
-from .._components import Quat, Vec, axpy
+from .._components import Quat, Vec
 from ..models import ComponentBody, ComponentState
 from ..models._inertia_components import Torque
-from ._base import AbstractRotationSolver, body_at, restart_if_jumped, step_size
+from ._base import AbstractRotationSolver, body_at, kick, restart_if_jumped, step_size
 
 
 class AbstractSplitting(AbstractRotationSolver):
@@ -42,10 +42,7 @@ class AbstractSplitting(AbstractRotationSolver):
         """The torque the kicks apply (default: all of the body's torque)."""
         return body.torque(t, q, omega, args)
 
-    @staticmethod
-    def kick(momentum: Vec, torque: Torque, delta: Float[Array, ""]) -> Vec:
-        """``L^B ← L^B + δ T^B`` (nothing for ``torque=None``)."""
-        return momentum if torque is None else axpy(delta, torque, momentum)
+    kick = staticmethod(kick)  # L^B ← L^B + δ T^B
 
     def init(self, terms, t0, t1, y0: ComponentState, args: Any) -> Torque:
         body, t = body_at(terms, t0, args)
