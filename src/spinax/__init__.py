@@ -10,6 +10,8 @@ from . import quaternion as quaternion
 from . import solvers as solvers
 from . import special as special
 from ._integrate import integrate as integrate
+from ._stepper import Stepper as Stepper
+from ._stepper import StepperState as StepperState
 from .solvers import Renormalise as Renormalise
 from .dynamics import RigidBodyTerm as RigidBodyTerm
 from .dynamics import vector_field as vector_field

@@ -1,0 +1,251 @@
+"""``spinax.Stepper``: one solver step at a time, inside the caller's own loop.
+
+A DEM or MD code computes its torques from contacts between the steps; it cannot hand a
+torque law to ``integrate``. ``Stepper`` runs a solver's own ``init`` and ``step`` on a
+``RigidBodyTerm``, exactly as ``diffrax.diffeqsolve`` does with fixed steps, and exposes the
+kick and the drift of the kick–drift–kick splittings so that the caller's torque sits
+between the two half kicks (velocity Verlet; LAMMPS ``fix rigid/nve``, jax-md's NVE).
+"""
+
+from typing import Any, get_origin
+
+import diffrax as dfx
+import equinox as eqx
+import jax.numpy as jnp
+from jaxtyping import Array, ArrayLike, Float, PyTree, Real
+
+from . import _components
+from ._components import Vec
+from ._shapes import as_inexact
+from .dynamics import RigidBodyTerm
+from .models import ComponentState, RigidBody, State
+from .models._validation import FINITE, validated
+from .solvers import AbstractSplitting
+
+_FRAMES = ("body", "global")
+_NON_ZERO = ("a non-zero step (dt != 0)", lambda xp, x: x != 0)
+
+
+class StepperState(eqx.Module):
+    """Where a ``Stepper`` run stands: a pytree, so it can be a ``lax.scan`` carry.
+
+    Attributes:
+        y: the state in the solvers' layout, ``ComponentState(q, ω)`` (each component of the
+            batch's shape; ``ω`` body frame). For leapfrog schemes these are the synchronous
+            values the solver reports at the step ends; the staggered ones are in
+            ``solver_state``.
+        t: the current time, ``t0 + n·dt`` (not a running sum, so no round-off builds up).
+        t0: the start time.
+        n: the number of steps of ``dt`` taken (a float: ``drift`` may take fractions).
+        solver_state: the solver's own carried state (``solver.init``'s, then ``step``'s).
+    """
+
+    y: ComponentState
+    t: Real[Array, ""]
+    t0: Real[Array, ""]
+    n: Real[Array, ""]
+    solver_state: PyTree
+
+
+class Stepper(eqx.Module):
+    """Advance rigid bodies one fixed step at a time with any spinax (or diffrax) solver.
+
+    ``step`` is one step of ``solver`` with the body's torque law: the solver's own ``step``
+    on ``RigidBodyTerm(body)``, carrying its ``solver_state`` as ``diffrax.diffeqsolve`` does
+    with ``ConstantStepSize`` (no jumps). So ``k`` steps from ``init(state0, t0)`` equal
+    ``spinax.integrate(body, state0, t0, t0 + k·dt, dt, solver=solver)`` to round-off, for
+    every spinax solver and for ``Renormalise`` of diffrax's explicit solvers (FSAL ones, such
+    as ``Tsit5``, reuse their last stage as there). ``step`` never checks the solver's
+    ``result``: the fixed-step explicit solvers always succeed; use ``integrate`` for implicit
+    ones. Everything is a pytree: ``jit``, ``lax.scan``/``fori_loop``, ``vmap`` and ``grad``
+    (through the body's parameters and the state) work as on any JAX function.
+
+    **Kick and drift.** For the kick–drift–kick splittings (``spinax.solvers.AbstractSplitting``:
+    ``NoSquish``, ``NoSquish4``, ``ExactFreeSplitting``, ``DampedSplitting``) the caller may
+    supply the torque instead: ``kick`` adds a torque value's impulse to the body angular
+    momentum, ``drift`` runs the solver's free rotor. Velocity Verlet with the caller's model::
+
+        torque = model(stepper.state(s))
+        for w in stepper.weights:  # (1.0,) for a Strang splitting; Yoshida's three for NoSquish4
+            s = stepper.kick(s, torque, w / 2)
+            s = stepper.drift(s, w)
+            torque = model(stepper.state(s))
+            s = stepper.kick(s, torque, w / 2)
+
+    is the solver's step (its order included: 2 for ``NoSquish``, 4 for ``NoSquish4``) with
+    the caller's torque law, and equals ``integrate`` with that law as the body's torque to
+    round-off. In this mode only the body's inertia is used (and, for ``DampedSplitting``, its
+    damping laws, which its drift takes exactly); the body's other torques are ``step``'s.
+    ``kick`` and ``drift`` leave ``solver_state`` alone: to go back to ``step`` after them,
+    start again with ``init(stepper.state(s), s.t)``.
+
+    Not kick/drift: the leapfrog DEM schemes keep a staggered velocity whose update is not a
+    sum of two half kicks from synchronous values (``SpiralLeapfrog``: an SSPRK3 step of
+    Euler's equations with the gyroscopic term; ``Omelyan``: an implicit kick coupling
+    ``ω_{n−½}`` and ``ω_{n+½}``; ``Fincham``: its drift needs the old torque kicked over the
+    whole step before the orientation's second half), and the Runge–Kutta and Lie-group
+    methods have no free part. Use ``step`` for them.
+
+    Attributes:
+        solver: the solver (a ``diffrax.AbstractSolver`` on a ``RigidBodyTerm``).
+        term: ``RigidBodyTerm(body)`` (the inertia's loop invariants, computed once).
+        dt: the fixed step (signed; a negative one steps backwards in time).
+    """
+
+    solver: dfx.AbstractSolver
+    term: RigidBodyTerm
+    dt: Real[Array, ""]
+
+    def __init__(self, solver: dfx.AbstractSolver, body: RigidBody, dt: Real[ArrayLike, ""]):
+        """Raises:
+        ValueError: if ``solver`` is not a diffrax solver or needs a split term (IMEX), if
+            ``body`` is not a ``spinax.RigidBody``, or if ``dt`` is not a finite non-zero
+            scalar (checked when concrete; a traced ``dt`` goes through ``eqx.error_if``).
+        """
+        if not isinstance(solver, dfx.AbstractSolver):
+            raise ValueError(f"Stepper: solver must be a diffrax solver; got {type(solver)}")
+        if get_origin(solver.term_structure) is dfx.MultiTerm:
+            raise ValueError(
+                "Stepper: IMEX solvers (a MultiTerm term structure) are not supported; use "
+                "spinax.integrate, which builds their split terms"
+            )
+        if not isinstance(body, RigidBody):
+            raise ValueError(f"Stepper: body must be a spinax.RigidBody; got {type(body)}")
+        dt = as_inexact(dt)
+        if dt.ndim:
+            raise ValueError(f"Stepper.dt must be a scalar; got shape {dt.shape}")
+        self.solver = solver
+        self.term = RigidBodyTerm(body)
+        self.dt = validated("Stepper.dt", dt, [FINITE, _NON_ZERO])
+
+    @property
+    def body(self) -> RigidBody:
+        """The rigid body (inertia and torque law)."""
+        return self.term.body
+
+    @property
+    def weights(self) -> tuple[float, ...]:
+        """The sub-steps of a kick–drift–kick step as fractions of ``dt`` (see the class)."""
+        return self._splitting().weights
+
+    def init(self, state0: State, t0: Real[ArrayLike, ""] = 0.0, args: Any = None) -> StepperState:
+        """The start of a run at ``(t0, state0)``: ``solver.init`` over the first step.
+
+        Args:
+            state0: ``State(q, ω)``, ``q (*batch, 4)`` unit, ``ω (*batch, 3)`` body frame.
+            t0: the start time (a scalar).
+            args: passed to the torque law, as in ``integrate``.
+        """
+        if not isinstance(state0, State):
+            raise ValueError(f"Stepper.init: state0 must be a spinax.State; got {type(state0)}")
+        y0 = ComponentState.from_state(state0)
+        dtype = state0.omega.dtype
+        t0 = jnp.asarray(t0, dtype)
+        if t0.ndim:
+            raise ValueError(f"Stepper.init: t0 must be a scalar; got shape {t0.shape}")
+        n = jnp.zeros((), dtype)
+        solver_state = self.solver.init(self.term, t0, self._time(t0, n + 1), y0, args)
+        return StepperState(y0, t0, t0, n, solver_state)
+
+    def step(self, s: StepperState, args: Any = None) -> StepperState:
+        """One step of ``dt`` with the body's torque law: ``solver.step`` from ``s.t``."""
+        n = s.n + 1
+        t1 = self._time(s.t0, n)
+        y1, _, _, solver_state, _ = self.solver.step(
+            self.term, s.t, t1, s.y, args, s.solver_state, False
+        )
+        return StepperState(y1, t1, s.t0, n, solver_state)
+
+    def state(self, s: StepperState) -> State:
+        """The synchronous ``State(q, ω)`` at ``s.t`` (``q (*batch, 4)``, ``ω (*batch, 3)``)."""
+        return s.y.to_state()
+
+    def kick(
+        self,
+        s: StepperState,
+        torque: Float[ArrayLike, "*batch 3"] | Vec,
+        fraction: Real[ArrayLike, ""] = 1.0,
+        frame: str = "body",
+    ) -> StepperState:
+        """``L^B ← L^B + fraction·dt·T^B`` with ``q`` fixed (``AbstractSplitting.kick``).
+
+        Args:
+            s: the current state.
+            torque: the torque value, ``(*batch, 3)`` (leading axes broadcast to the state's
+                batch) or its three components; in the body frame, or in the global frame
+                with ``frame="global"`` (then ``T^B = q* T^G q`` at the current ``q``).
+            fraction: the kick's share of ``dt`` (``½`` in velocity Verlet).
+            frame: ``"body"`` or ``"global"``.
+
+        Raises:
+            ValueError: for a solver that is not a kick–drift–kick splitting, a torque of the
+                wrong shape or an unknown frame.
+        """
+        splitting = self._splitting()
+        torque_body = self._torque_body(s.y, torque, frame)
+        inertia = self.term.components.inertia
+        delta = jnp.asarray(fraction, self.dt.dtype) * self.dt
+        momentum = splitting.kick(inertia.apply(s.y.omega), torque_body, delta)
+        return eqx.tree_at(lambda x: x.y, s, ComponentState(s.y.q, inertia.solve(momentum)))
+
+    def drift(self, s: StepperState, fraction: Real[ArrayLike, ""] = 1.0) -> StepperState:
+        """The splitting's free part (its ``drift``) over ``fraction·dt``; time advances by it.
+
+        Raises:
+            ValueError: for a solver that is not a kick–drift–kick splitting.
+        """
+        splitting = self._splitting()
+        body = self.term.components
+        fraction = jnp.asarray(fraction, self.dt.dtype)
+        momentum = body.inertia.apply(s.y.omega)
+        q, momentum = splitting.drift(body, fraction * self.dt, s.y.q, momentum)
+        n = s.n + fraction
+        y = ComponentState(q, body.inertia.solve(momentum))
+        return StepperState(y, self._time(s.t0, n), s.t0, n, s.solver_state)
+
+    def _time(self, t0: Real[Array, ""], n: Real[Array, ""]) -> Real[Array, ""]:
+        """``t0 + n·dt`` in the time's dtype."""
+        return t0 + n * self.dt.astype(t0.dtype)
+
+    def _splitting(self) -> AbstractSplitting:
+        if not isinstance(self.solver, AbstractSplitting):
+            raise ValueError(
+                "Stepper.kick/drift need a kick–drift–kick splitting (NoSquish, NoSquish4, "
+                f"ExactFreeSplitting, DampedSplitting); {type(self.solver).__name__} has no "
+                "free part to drift (use Stepper.step)"
+            )
+        return self.solver
+
+    def _torque_body(self, y: ComponentState, torque, frame: str) -> Vec:
+        """The caller's torque as body-frame components of the state's batch shape."""
+        if frame not in _FRAMES:
+            raise ValueError(f"Stepper.kick: frame must be 'body' or 'global'; got {frame!r}")
+        batch = jnp.shape(y.omega[0])
+        if isinstance(torque, tuple):
+            if len(torque) != 3:
+                raise ValueError(
+                    f"Stepper.kick: torque components must be three arrays; got {len(torque)}"
+                )
+            components = tuple(jnp.asarray(x, y.omega[0].dtype) for x in torque)
+            leading = jnp.broadcast_shapes(*(jnp.shape(x) for x in components))
+        else:
+            torque = jnp.asarray(torque, y.omega[0].dtype)
+            if torque.ndim == 0 or torque.shape[-1] != 3:
+                raise ValueError(
+                    f"Stepper.kick: torque must have shape (..., 3); got {torque.shape}"
+                )
+            components = _components.unstack(torque)
+            leading = torque.shape[:-1]
+        try:
+            fits = jnp.broadcast_shapes(leading, batch) == batch
+        except ValueError:
+            fits = False
+        if not fits:
+            raise ValueError(
+                f"Stepper.kick: torque's batch shape {leading} does not broadcast to the "
+                f"state's {batch}"
+            )
+        components = tuple(jnp.broadcast_to(x, batch) for x in components)
+        if frame == "global":
+            return _components.rotate_inverse(y.q, components)
+        return components
