@@ -14,8 +14,9 @@ from nbclient import NotebookClient
 NOTEBOOKS = sorted((Path(__file__).parents[1] / "notebooks").glob("*.ipynb"))
 
 
-def test_the_six_notebooks_exist():
+def test_the_seven_notebooks_exist():
     assert [p.stem for p in NOTEBOOKS] == [
+        "dem_loop",
         "gimbal_lock",
         "identify_inertia",
         "lecture_examples",
