@@ -32,6 +32,8 @@ _NAMES = {
     "Renormalise": ".solvers",
     "Rotation": "._rotation",
     "Slerp": "._rotation",
+    "Stepper": "._stepper",
+    "StepperState": "._stepper",
     "RigidBodyTerm": ".dynamics",
     "vector_field": ".dynamics",
     **dict.fromkeys(
@@ -62,8 +64,11 @@ __all__ = ["__version__", *_SUBMODULES, *_NAMES]
 
 if TYPE_CHECKING:  # the same names, for static tools (type checkers, the API docs)
     from ._integrate import integrate as integrate
+    from ._integrate import valid_bodies as valid_bodies
     from ._rotation import Rotation as Rotation
     from ._rotation import Slerp as Slerp
+    from ._stepper import Stepper as Stepper
+    from ._stepper import StepperState as StepperState
     from .dynamics import RigidBodyTerm as RigidBodyTerm
     from .dynamics import vector_field as vector_field
     from .models import AbstractInertia as AbstractInertia
