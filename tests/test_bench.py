@@ -41,6 +41,11 @@ def test_throughput_tiny(tmp_path, monkeypatch):
     everything = _throughput.fixed_step_solvers()
     chosen = {name: everything[name] for name in solvers}
     monkeypatch.setattr(_throughput, "fixed_step_solvers", lambda: chosen)
+    measure = _throughput._stepper.measure
+    one = {"NoSquish": spinax.solvers.NoSquish()}
+    monkeypatch.setattr(
+        _throughput._stepper, "measure", lambda n, steps: measure(n=4, steps=5, solvers=one)
+    )
     (path,) = _throughput.run(
         tmp_path, quick=True, solver_sizes=(4,), peer_sizes=(4,), peers=peers, extras=False
     )
@@ -56,6 +61,9 @@ def test_throughput_tiny(tmp_path, monkeypatch):
     ratios = _table(text, "## Ratios to the peers")[1:]
     assert {r[3] for r in ratios} == {_throughput.BASELINE, _throughput.NUMPY}
     assert all(float(r[4]) > 0 for r in ratios)
+    stepper = _table(text, "## Stepper loop against integrate")[1:]
+    assert [r[0] for r in stepper] == ["Stepper loop, NoSquish", "integrate, NoSquish"]
+    assert all(float(r[1]) > 0 for r in stepper)
     assert "## Machine" in text
 
 

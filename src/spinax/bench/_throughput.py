@@ -26,7 +26,7 @@ import numpy as np
 from .. import scenes, solvers
 from .._integrate import integrate
 from ..models import BodyTorque, RigidBody, State
-from . import _peers
+from . import _peers, _stepper
 from ._report import markdown_table, write_text
 from ._timing import timed
 
@@ -210,6 +210,10 @@ def run(
     solver_table = solver_rows(
         solver_sizes or ((100,) if quick else SOLVER_SIZES), steps=20 if quick else 200
     )
+    print("Stepper loop against integrate:", flush=True)
+    stepper_table = _stepper.measure(n=100 if quick else 10_000, steps=20 if quick else 200)
+    for name, rate in stepper_table:
+        print(f"  {name:38s} {rate / 1e6:8.2f} M/s", flush=True)
     print("peers (torque-free):", flush=True)
     peer_table = peer_rows(
         peer_sizes or ((100,) if quick else PEER_SIZES), budget=2e4 if quick else 2e6, peers=peers
@@ -236,6 +240,10 @@ def run(
         )
         + "\nBaseline and compile times:\n\n"
         + markdown_table(header, [(*r[:3], float(r[3]), float(r[4])) for r in solver_table])
+        + "\n## Stepper loop against integrate\n\n"
+        + _stepper.__doc__.split("\n\n", 1)[1]
+        + "\n"
+        + markdown_table(("run", "particle-steps/s"), [(a, float(b)) for a, b in stepper_table])
         + "\n## Peers\n\n"
         + markdown_table(
             ("implementation", "method", "N", "particle-steps/s", "compile (s)"),
