@@ -16,9 +16,11 @@ from test_solver_battery import STATE0, make_body, reference, run
 
 import spinax
 from spinax import quaternion, solvers
+from spinax.models import ComponentState
 from spinax.solvers._lie import dexpinv
 
 MOMENTS = (1.0, 2.0, 3.0)
+COMPONENTS0 = ComponentState.from_state(STATE0)
 FREE = make_body(MOMENTS, 0.0)
 HEAVY_TOP = make_body(MOMENTS, 1.0)
 DRIVEN = make_body(MOMENTS, 1.0, amplitude=0.5)
@@ -73,9 +75,9 @@ def test_dense_output_is_the_lie_euler_arc():
         0.0,
         0.5,
         dt,
-        STATE0,
+        COMPONENTS0,
         saveat=dfx.SaveAt(ts=ts),
-    ).ys
+    ).ys.to_state()
     y1, y3, y4 = (run(solvers.LieEuler(), DRIVEN, STATE0, dt, jnp.asarray(n)) for n in (1, 3, 4))
     np.testing.assert_allclose(
         ys.q[0],
@@ -163,14 +165,15 @@ def energy_errors(solver, body, state0, dt, steps: int):
     """``max |E − E₀|`` over the first and the last tenth of ``steps`` fixed steps."""
     term = spinax.RigidBodyTerm(body)
     e0 = energy(body, state0)
+    y0 = ComponentState.from_state(state0)
 
     def one_step(carry, i):
         y, s = carry
         ta = i.astype(dt.dtype) * dt
         y, _, _, s, _ = solver.step(term, ta, ta + dt, y, None, s, False)
-        return (y, s), jnp.abs(energy(body, y) - e0)
+        return (y, s), jnp.abs(energy(body, y.to_state()) - e0)
 
-    init = (state0, solver.init(term, jnp.zeros_like(dt), dt, state0, None))
+    init = (y0, solver.init(term, jnp.zeros_like(dt), dt, y0, None))
     _, errors = lax.scan(one_step, init, jnp.arange(steps))
     tenth = steps // 10
     return jnp.max(errors[:tenth]), jnp.max(errors[-tenth:])
@@ -325,8 +328,9 @@ def test_rkmk32_error_estimate_is_third_order_in_the_tangent_space():
 
     @jax.jit
     def gap(h):
-        _, y_error, *_ = solvers.RKMK32().step(term, 0.0, h, STATE0, None, None, False)
-        return jnp.sqrt(jnp.sum(y_error.q**2) + jnp.sum(y_error.omega**2)), y_error.q[0]
+        _, y_error, *_ = solvers.RKMK32().step(term, 0.0, h, COMPONENTS0, None, None, False)
+        gap = y_error.to_state()
+        return jnp.sqrt(jnp.sum(gap.q**2) + jnp.sum(gap.omega**2)), gap.q[0]
 
     (g1, slot0), (g2, _) = gap(0.02), gap(0.01)
     assert float(slot0) == 0.0
@@ -340,14 +344,15 @@ def test_rkmk32_with_pid_controller():
         0.0,
         2.0,
         None,
-        STATE0,
+        COMPONENTS0,
         stepsize_controller=dfx.PIDController(rtol=1e-9, atol=1e-9),
         max_steps=10_000,
     )
+    ys = sol.ys.to_state()
     ref = reference("driven", 2.0)
-    assert float(quaternion.angle_between(sol.ys.q[-1], ref.q)) < 1e-7
-    np.testing.assert_allclose(sol.ys.omega[-1], ref.omega, rtol=0, atol=1e-7)
-    assert abs(float(quaternion.norm(sol.ys.q[-1])) - 1) < 1e-14
+    assert float(quaternion.angle_between(ys.q[-1], ref.q)) < 1e-7
+    np.testing.assert_allclose(ys.omega[-1], ref.omega, rtol=0, atol=1e-7)
+    assert abs(float(quaternion.norm(ys.q[-1])) - 1) < 1e-14
     assert 20 < int(sol.stats["num_accepted_steps"]) < 2000
 
 
@@ -380,11 +385,11 @@ def test_gradients_through_recursive_checkpoint_adjoint(solver):
             0.0,
             1.0,
             0.1,
-            spinax.State(STATE0.q, omega0),
+            ComponentState.from_state(spinax.State(STATE0.q, omega0)),
             saveat=dfx.SaveAt(ts=ts),
             adjoint=dfx.RecursiveCheckpointAdjoint(),
             max_steps=16,
-        ).ys
+        ).ys.to_state()
 
     def loss_of(ys):
         overlap = jnp.sum(ys.q * jnp.broadcast_to(target, ys.q.shape), axis=-1)

@@ -3,37 +3,37 @@
 import diffrax as dfx
 import jax.numpy as jnp
 
-from ..models import AbstractTorque, Damping, NoTorque, ProportionalDamping, RigidBody, State
-from ..models._torque import TorqueSum
+from ..models import ComponentBody, ComponentState, RigidBody
+from ..models._torque import split_damping
 from ._term import RigidBodyTerm
 
 
 class DampingTerm(dfx.ODETerm):
-    """The linear damping part alone: ``q̇ = 0``, ``ω̇ = I⁻¹ T_damping(ω)``.
+    """The linear damping part alone: ``q̇ = 0``, ``ω̇ = I⁻¹ T_damping(ω)``, on a
+    ``spinax.ComponentState`` (what ``spinax.integrate`` steps).
 
     Attributes:
         body: the inertia and the damping laws only.
+        components: ``body.components()`` (the inertia's loop invariants, computed once).
     """
 
     body: RigidBody
+    components: ComponentBody
 
     def __init__(self, body: RigidBody):
         self.body = body
+        self.components = body.components()
         self.vector_field = _damping_field
 
-    def vf(self, t, y, args):
-        return _damping_field(t, y, self.body, args)
+    def vf(self, t, y: ComponentState, args) -> ComponentState:
+        return _damping_field(t, y, self.components, args)
 
 
-def _damping_field(t, y: State, body: RigidBody, args) -> State:
-    omega_dot = body.inertia.solve(body.torque_on(t, y, args))
-    return State(jnp.zeros_like(y.q), omega_dot)
-
-
-def _sum(torques: list[AbstractTorque]) -> AbstractTorque:
-    if not torques:
-        return NoTorque()
-    return torques[0] if len(torques) == 1 else TorqueSum(tuple(torques))
+def _damping_field(t, y: ComponentState, body: ComponentBody, args) -> ComponentState:
+    torque = body.torque(t, y.q, y.omega, args)
+    zero = jnp.zeros_like(y.omega[0])
+    omega_dot = (zero, zero, zero) if torque is None else body.inertia.solve(torque)
+    return ComponentState(tuple(jnp.zeros_like(x) for x in y.q), omega_dot)
 
 
 def imex_terms(body: RigidBody) -> dfx.MultiTerm:
@@ -41,11 +41,10 @@ def imex_terms(body: RigidBody) -> dfx.MultiTerm:
 
     The explicit term is ``RigidBodyTerm`` of the body without its ``Damping`` and
     ``ProportionalDamping`` laws (gyroscopic, kinematic and all other torques); the implicit
-    term is ``DampingTerm`` of those laws, linear in ``ω``, so large damping rates ``c/I`` do
-    not limit the step (Kennedy & Carpenter, Appl. Numer. Math. 44 (2003) 139).
+    term is ``DampingTerm`` of those laws (``split_damping``), linear in ``ω``,
+    so large damping rates ``c/I`` do not limit the step (Kennedy & Carpenter, Appl. Numer.
+    Math. 44 (2003) 139).
     """
-    torques = body.torque.torques if isinstance(body.torque, TorqueSum) else (body.torque,)
-    stiff = [t for t in torques if isinstance(t, Damping | ProportionalDamping)]
-    rest = [t for t in torques if not isinstance(t, Damping | ProportionalDamping)]
-    explicit = RigidBodyTerm(RigidBody(body.inertia, _sum(rest)))
-    return dfx.MultiTerm(explicit, DampingTerm(RigidBody(body.inertia, _sum(stiff))))
+    split = split_damping(body.torque)
+    explicit = RigidBodyTerm(RigidBody(body.inertia, split.rest))
+    return dfx.MultiTerm(explicit, DampingTerm(RigidBody(body.inertia, split.damping)))

@@ -7,7 +7,7 @@ own parameters. Torques add: ``Damping(c) + Gravity(m, r, g)`` is their sum.
 
 import abc
 from collections.abc import Callable
-from typing import Any
+from typing import Any, NamedTuple
 
 import equinox as eqx
 import jax.numpy as jnp
@@ -168,13 +168,23 @@ class Damping(AbstractTorque):
         coefficient, omega = jnp.broadcast_arrays(self.coefficient, state.omega)
         return -coefficient * omega
 
-    def on_components(self, inertia, components, t, q, omega, args=None):
-        coefficient = self.coefficient.astype(omega[0].dtype)
-        if coefficient.ndim and coefficient.shape[-1] == 3:
-            return tuple(-ci * wi for ci, wi in zip(c.unstack(coefficient), omega, strict=True))
+    @property
+    def isotropic(self) -> bool:
+        """Whether the coefficient is one per body (a scalar or shape ``(N, 1)``), not per axis."""
+        return not (self.coefficient.ndim and self.coefficient.shape[-1] == 3)
+
+    def coefficients(self, dtype) -> c.Vec:
+        """``(c1, c2, c3)`` on the body axes, each a scalar or of the batch's shape."""
+        coefficient = self.coefficient.astype(dtype)
+        if not self.isotropic:
+            return c.unstack(coefficient)
         if coefficient.ndim:  # (N, 1): isotropic, one per body
             coefficient = coefficient[..., 0]
-        return tuple(-coefficient * wi for wi in omega)
+        return (coefficient, coefficient, coefficient)
+
+    def on_components(self, inertia, components, t, q, omega, args=None):
+        coefficients = self.coefficients(omega[0].dtype)
+        return tuple(-ci * wi for ci, wi in zip(coefficients, omega, strict=True))
 
 
 class ProportionalDamping(AbstractTorque):
@@ -259,3 +269,52 @@ class TorqueFunction(AbstractTorque):
 
     def __call__(self, t, state, args=None):
         return _like_omega(check_last_axis(self.fn(t, state, args), 3, "torque"), state)
+
+
+class DampingSplit(NamedTuple):
+    """A torque law split into its linear damping laws and the rest (``split_damping``).
+
+    Attributes:
+        linear: the ``Damping`` laws as one (coefficients summed), or ``None``.
+        proportional: the ``ProportionalDamping`` laws as one (rates summed), or ``None``.
+        rest: every other law (``NoTorque()`` if none).
+    """
+
+    linear: Damping | None
+    proportional: ProportionalDamping | None
+    rest: AbstractTorque
+
+    @property
+    def damping(self) -> AbstractTorque:
+        """The damping part as one torque law, ``−c ω − γ I ω`` (``NoTorque()`` if none)."""
+        return _sum(tuple(law for law in (self.linear, self.proportional) if law is not None))
+
+
+def split_damping(torque: AbstractTorque) -> DampingSplit:
+    """The damping laws of ``torque`` (linear in ω, the stiff part) and the rest.
+
+    What the IMEX split (``spinax.dynamics.imex_terms``) and the exact damping sub-flows of
+    ``spinax.solvers.DampedSplitting`` take apart. Several laws of one kind merge into one law
+    with the summed parameter (``Damping(c₁) + Damping(c₂) = Damping(c₁ + c₂)``).
+    """
+    parts = _summands(torque)
+    linear = [law for law in parts if isinstance(law, Damping)]
+    proportional = [law for law in parts if isinstance(law, ProportionalDamping)]
+    rest = tuple(law for law in parts if not isinstance(law, Damping | ProportionalDamping))
+    return DampingSplit(
+        _merged(linear, lambda laws: Damping(sum(law.coefficient for law in laws))),
+        _merged(proportional, lambda laws: ProportionalDamping(sum(law.gamma for law in laws))),
+        _sum(rest),
+    )
+
+
+def _merged(laws: list, merge: Callable) -> AbstractTorque | None:
+    if not laws:
+        return None
+    return laws[0] if len(laws) == 1 else merge(laws)
+
+
+def _sum(laws: tuple[AbstractTorque, ...]) -> AbstractTorque:
+    if not laws:
+        return NoTorque()
+    return laws[0] if len(laws) == 1 else TorqueSum(laws)

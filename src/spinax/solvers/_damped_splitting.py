@@ -1,14 +1,12 @@
 """Strang splitting with exact damping sub-flows around the exact free rotor."""
 
 import jax.numpy as jnp
-from jaxtyping import Array, Float
 
-from .. import quaternion
-from ..exact import free_motion
+from .._components import Vec, conjugate, product, rotate, scale, unstack
 from ..exact._motion import _one_minus_exp_ratio
-from ..models import Damping, NoTorque, ProportionalDamping, RigidBody, State, TorqueSum
-from ..models._torque import _summands
-from ._base import is_principal
+from ..models import ComponentBody, Damping, DiagonalInertiaComponents
+from ..models._torque import split_damping
+from ._exact_splitting import exact_free_drift
 from ._splitting import AbstractSplitting
 
 
@@ -16,16 +14,17 @@ class DampedSplitting(AbstractSplitting):
     """Kick, exact damping, exact free rotor, exact damping, kick (order 2, stable for any γh).
 
     The body's torque is split into damping, taken exactly, and the rest, applied as
-    ``AbstractSplitting`` kicks:
+    ``AbstractSplitting`` kicks (the split is ``split_damping``, shared with
+    ``spinax.dynamics.imex_terms``):
 
     * ``ProportionalDamping(γ)`` (``T = −γ I ω``) and the free motion commute up to a time
       change: over ``h`` the pair is the free flow over ``s = (1 − e^{−γh})/γ`` followed by
-      ``ω ← e^{−γh} ω`` (integrators.md §7.5; the symmetric form damp(h/2), free,
-      damp(h/2) is the same map). It runs as the free flow over ``h`` from ``(s/h) ω``, scaled
-      back by ``e^{−γh} h/s``, which is the same by the homogeneity of Euler's equations and
-      lets every body of a batch have its own γ.
-    * ``Damping(c)`` (``T = −c ω``) is a linear flow, ``(I ω)_k ← e^{−c_k δ / I_k} (I ω)_k``
-      in the principal frame, taken over ``h/2`` before and after the middle flow. For a full
+      ``ω ← e^{−γh} ω`` (substitute ``ω = e^{−γt} ω̃(s(t))`` into ``I ω̇ = I ω × ω − γ I ω``;
+      the symmetric form damp(h/2), free, damp(h/2) is the same map). It runs as the free flow
+      over ``h`` from ``(s/h) ω``, scaled back by ``e^{−γh} h/s``, which is the same by the
+      homogeneity of Euler's equations and lets every body of a batch have its own γ.
+    * ``Damping(c)`` (``T = −c ω``) is a linear flow, ``L_k ← e^{−c_k δ / I_k} L_k`` in the
+      principal frame, taken over ``h/2`` before and after the middle flow. For a full
       ``InertiaTensor`` the coefficient must be isotropic.
 
     A torque-free body with ``ProportionalDamping`` only is therefore integrated exactly at any
@@ -36,45 +35,45 @@ class DampedSplitting(AbstractSplitting):
     def order(self, terms):
         return 2
 
-    def kick_body(self, body: RigidBody) -> RigidBody:
-        rest = tuple(
-            t for t in _summands(body.torque) if not isinstance(t, (Damping, ProportionalDamping))
-        )
-        torque = NoTorque() if not rest else rest[0] if len(rest) == 1 else TorqueSum(rest)
-        return RigidBody(body.inertia, torque)
+    def kick_torque(self, body: ComponentBody, t, q, omega, args):
+        rest = split_damping(body.body.torque).rest
+        return rest.on_components(body.body.inertia, body.inertia, t, q, omega, args)
 
-    def flow(self, body: RigidBody, h, q, omega):
-        parts = _summands(body.torque)
-        gammas = [t.gamma for t in parts if isinstance(t, ProportionalDamping)]
-        coefficients = [t.coefficient for t in parts if isinstance(t, Damping)]
-        if coefficients:
-            omega = _linear_damping(body, sum(coefficients), h / 2, omega)
-        ratio, decay = 1.0, 1.0
-        if gammas:
-            x = (h * sum(gammas).astype(omega.dtype))[..., None]
+    def drift(self, body: ComponentBody, h, q, momentum):
+        split = split_damping(body.body.torque)
+        if split.linear is not None:
+            momentum = _linear_damping(body, split.linear, h / 2, momentum)
+        omega = body.inertia.solve(momentum)
+        if split.proportional is not None:
+            x = h * split.proportional.gamma.astype(h.dtype)
             ratio = _one_minus_exp_ratio(x)
-            decay = jnp.exp(-x) / ratio
-        free = free_motion(body.inertia, State(q, ratio * omega), h)
-        q, omega = free.q, decay * free.omega
-        if coefficients:
-            omega = _linear_damping(body, sum(coefficients), h / 2, omega)
-        return q, omega
+            q, omega = exact_free_drift(body, h, q, scale(ratio, omega))
+            omega = scale(jnp.exp(-x) / ratio, omega)
+        else:
+            q, omega = exact_free_drift(body, h, q, omega)
+        momentum = body.inertia.apply(omega)
+        if split.linear is not None:
+            momentum = _linear_damping(body, split.linear, h / 2, momentum)
+        return q, momentum
 
 
-def _linear_damping(
-    body: RigidBody, c, delta, omega: Float[Array, "*batch 3"]
-) -> Float[Array, "*batch 3"]:
-    """Exact flow of ``I ω̇ = −c ω`` over ``δ`` (q fixed): ``ω_k ← e^{−c_k δ / I_k} ω_k`` in the
+def _linear_damping(body: ComponentBody, damping: Damping, delta, momentum: Vec) -> Vec:
+    """Exact flow of ``L̇ = −c ω`` over ``δ`` (q fixed): ``L_k ← e^{−c_k δ / I_k} L_k`` in the
     principal frame."""
-    c = jnp.asarray(c, omega.dtype)
+    coefficients = damping.coefficients(momentum[0].dtype)
     inertia = body.inertia
-    if is_principal(inertia):
-        return jnp.exp(-c * delta / inertia.diagonal()) * omega
-    if c.ndim > 0 and c.shape[-1] == 3:
+    if isinstance(inertia, DiagonalInertiaComponents):
+        rates = product(coefficients, inertia.inverse)
+        return tuple(jnp.exp(-delta * r) * x for r, x in zip(rates, momentum, strict=True))
+    if not damping.isotropic:
         raise ValueError(
             "DampedSplitting: per-axis Damping coefficients need a principal body frame "
             "(a diagonal inertia model); with a full InertiaTensor give an isotropic coefficient"
         )
-    moments, q_bp = inertia.principal()
-    omega_p = quaternion.rotate(quaternion.conjugate(q_bp), omega)
-    return quaternion.rotate(q_bp, jnp.exp(-c * delta / moments) * omega_p)
+    moments, q_bp = body.body.inertia.principal()
+    q_bp, c = unstack(q_bp), coefficients[0]
+    momentum_p = rotate(conjugate(q_bp), momentum)
+    decayed = tuple(
+        jnp.exp(-c * delta / m) * x for m, x in zip(unstack(moments), momentum_p, strict=True)
+    )
+    return rotate(q_bp, decayed)
