@@ -8,6 +8,8 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 import spinax
+from spinax.models import ComponentState
+from spinax.models._torque import split_damping
 
 
 def test_euler_equations_equal_the_lecture_component_form(rng):
@@ -166,6 +168,29 @@ def test_imex_solvers_take_the_damping_split(solver, reference):
     )
     np.testing.assert_allclose(sol.ys.q, reference.q, atol=1e-5)
     np.testing.assert_allclose(sol.ys.omega, reference.omega, atol=1e-5)
+
+
+def test_damping_split_and_damping_term_on_components():
+    """``split_damping`` merges the linear laws and the proportional laws, keeps the rest; the
+    implicit term is ``ω̇ = −I⁻¹(c ω + γ I ω)`` on a ``ComponentState`` with ``q̇ = 0``."""
+    gravity = spinax.Gravity(1.0, jnp.array([0.0, 0.1, 0.2]))
+    torque = (
+        spinax.Damping(jnp.array([0.1, 0.2, 0.3]))
+        + gravity
+        + spinax.Damping(0.2)
+        + spinax.ProportionalDamping(0.4)
+    )
+    split = split_damping(torque)
+    np.testing.assert_array_equal(split.linear.coefficient, [0.3, 0.4, 0.5])
+    np.testing.assert_array_equal(split.proportional.gamma, 0.4)
+    assert split.rest is gravity
+    body = spinax.RigidBody(_BODY.inertia, torque)
+    term = spinax.dynamics.imex_terms(body).terms[1]
+    rate = term.vf(0.0, ComponentState.from_state(_STATE0), None).to_state()
+    moments = jnp.array([1.0, 2.0, 3.0])
+    expected = -(jnp.array([0.3, 0.4, 0.5]) * _STATE0.omega + 0.4 * moments * _STATE0.omega)
+    np.testing.assert_allclose(rate.omega, expected / moments, rtol=1e-15, atol=0)
+    np.testing.assert_array_equal(rate.q, 0.0)
 
 
 def test_vector_field_is_jit_vmap_grad_safe():

@@ -105,19 +105,20 @@ def sinc_half(theta_sq: ArrayLike) -> Array:
     theta_sq = jnp.asarray(theta_sq)
     small = theta_sq < 1e-4
     theta = jnp.sqrt(jnp.where(small, 1, theta_sq))
-    return jnp.where(small, 0.5 - theta_sq / 48 + theta_sq**2 / 3840, jnp.sin(theta / 2) / theta)
+    return jnp.where(small, 0.5 - theta_sq / 48 + theta_sq**2 / 3840, sincos(theta / 2)[0] / theta)
 
 
 def exp(r: Vec) -> Quat:
     """Exponential map: the rotation vector ``r = θ n`` to ``(cos θ/2, n sin θ/2)``.
 
     ``cos(θ/2)`` is taken as a function of ``θ²`` too, so values and gradients stay finite at
-    ``r = 0``.
+    ``r = 0``. Sine and cosine come from ``sincos`` (one shared evaluation after XLA's common
+    subexpression elimination), which vectorises where float64 ``jnp.sin``/``jnp.cos`` do not.
     """
     theta_sq = dot(r, r)
     small = theta_sq < 1e-4
     theta = jnp.sqrt(jnp.where(small, 1, theta_sq))
-    cos_half = jnp.where(small, 1 - theta_sq / 8 + theta_sq**2 / 384, jnp.cos(theta / 2))
+    cos_half = jnp.where(small, 1 - theta_sq / 8 + theta_sq**2 / 384, sincos(theta / 2)[1])
     s = sinc_half(theta_sq)
     return (cos_half, *(s * x for x in r))
 

@@ -9,7 +9,7 @@ Owren, J. Comput. Phys. 257, 1040 (2014), §2). Everything is on components
 import jax.numpy as jnp
 from jaxtyping import Array
 
-from .._components import Quat, Vec, cross, dot, exp, multiply
+from .._components import Quat, Vec, cross, dot, exp, multiply, sincos
 
 
 def translate(q: Quat, sigma: Vec) -> Quat:
@@ -26,7 +26,8 @@ def _dexpinv_coefficient(angle_sq: Array) -> Array:
     small = angle_sq < 1e-3
     safe = jnp.where(small, 1, angle_sq)
     half = jnp.sqrt(safe) / 2
-    closed = (1 - half * jnp.cos(half) / jnp.sin(half)) / safe
+    sin, cos = sincos(half)
+    closed = (1 - half * cos / sin) / safe
     series = 1 / 12 + angle_sq / 720 + angle_sq**2 / 30240
     return jnp.where(small, series, closed)
 
