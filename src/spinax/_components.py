@@ -105,7 +105,10 @@ def sinc_half(theta_sq: ArrayLike) -> Array:
     theta_sq = jnp.asarray(theta_sq)
     small = theta_sq < 1e-4
     theta = jnp.sqrt(jnp.where(small, 1, theta_sq))
-    return jnp.where(small, 0.5 - theta_sq / 48 + theta_sq**2 / 3840, sincos(theta / 2)[0] / theta)
+    # Horner's form rounds once, at the last addition: for a body turning steadily the same
+    # rounding recurs every step, and two roundings drifted |q| by 2e-13 over 1e4 steps.
+    series = 0.5 + theta_sq * (-1 / 48 + theta_sq / 3840)
+    return jnp.where(small, series, sincos(theta / 2)[0] / theta)
 
 
 def exp(r: Vec) -> Quat:
@@ -118,7 +121,8 @@ def exp(r: Vec) -> Quat:
     theta_sq = dot(r, r)
     small = theta_sq < 1e-4
     theta = jnp.sqrt(jnp.where(small, 1, theta_sq))
-    cos_half = jnp.where(small, 1 - theta_sq / 8 + theta_sq**2 / 384, sincos(theta / 2)[1])
+    series = 1 + theta_sq * (-1 / 8 + theta_sq / 384)  # Horner's form, as in sinc_half
+    cos_half = jnp.where(small, series, sincos(theta / 2)[1])
     s = sinc_half(theta_sq)
     return (cos_half, *(s * x for x in r))
 
