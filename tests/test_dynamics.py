@@ -181,15 +181,16 @@ def test_damping_split_and_damping_term_on_components():
         + spinax.ProportionalDamping(0.4)
     )
     split = split_damping(torque)
-    np.testing.assert_array_equal(split.linear.coefficient, [0.3, 0.4, 0.5])
+    coefficient = jnp.array([0.1, 0.2, 0.3]) + 0.2
+    np.testing.assert_array_equal(split.linear.coefficient, coefficient)
     np.testing.assert_array_equal(split.proportional.gamma, 0.4)
     assert split.rest is gravity
     body = spinax.RigidBody(_BODY.inertia, torque)
     term = spinax.dynamics.imex_terms(body).terms[1]
     rate = term.vf(0.0, ComponentState.from_state(_STATE0), None).to_state()
     moments = jnp.array([1.0, 2.0, 3.0])
-    expected = -(jnp.array([0.3, 0.4, 0.5]) * _STATE0.omega + 0.4 * moments * _STATE0.omega)
-    np.testing.assert_allclose(rate.omega, expected / moments, rtol=1e-15, atol=0)
+    expected = -(coefficient[None] * _STATE0.omega + 0.4 * moments[None] * _STATE0.omega)
+    np.testing.assert_allclose(rate.omega, expected / moments[None], rtol=1e-15, atol=0)
     np.testing.assert_array_equal(rate.q, 0.0)
 
 
