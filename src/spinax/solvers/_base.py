@@ -96,13 +96,3 @@ def restart_if_jumped(made_jump, restart: Callable, carried):
     if made_jump is False:
         return carried
     return jax.lax.cond(made_jump, restart, lambda: carried)
-
-
-# TEMPORARY (removed once every solver is on ComponentState): the old array-layout helpers.
-def omega_dot(terms, t, q, omega, args):
-    raise NotImplementedError("solver not yet converted to ComponentState")
-
-
-class BodyAccess:
-    def __init__(self, terms):
-        raise NotImplementedError("solver not yet converted to ComponentState")
