@@ -63,15 +63,6 @@ def gravity_global_by_hand(state: spinax.State) -> jax.Array:
     return jnp.cross(lever, jnp.broadcast_to(G, lever.shape))
 
 
-def _or_skip(name: str, run):
-    """TEMPORARY (removed at the issue 11 merge): ``run()``, or a skip for a solver that is not
-    converted to ComponentState yet (it fails to build or to step)."""
-    try:
-        return run()
-    except (NotImplementedError, TypeError, ValueError) as error:
-        pytest.skip(f"{name} is not converted to ComponentState yet: {error}"[:200])
-
-
 # Every solver in the default tier would cost minutes of compilation on 2 cores; these cover
 # each kind of carried solver state (none; a cached torque; an FSAL stage; a staggered
 # velocity), and NoSquish4's composition is in the kick/drift test. The rest run with -m slow.
@@ -132,10 +123,8 @@ def test_steps_equal_integrate(case):
     """k steps from t0 = 0.3 under gravity and a time-driven torque (so every stage time
     counts) equal integrate's run; the time is t0 + k dt."""
     body, dt, steps, t0 = heavy_top(amplitude=0.5), 0.01, 30, 0.3
-    solver = _or_skip(case[0], case[1])
-    sol = _or_skip(
-        case[0], lambda: spinax.integrate(body, STATE0, t0, t0 + steps * dt, dt, solver=solver)
-    )
+    solver = case[1]()
+    sol = spinax.integrate(body, STATE0, t0, t0 + steps * dt, dt, solver=solver)
     stepper = spinax.Stepper(solver, body, jnp.asarray(dt))
     out, t = stepped(stepper, STATE0, jnp.asarray(t0), jnp.asarray(steps))
     assert_states_close(out, final(sol))
@@ -183,7 +172,7 @@ def test_kick_drift_order_two_with_the_callers_gravity():
 )
 def test_kick_drift_equals_integrate_with_the_same_torque_law(case):
     """The caller's torque between the half kicks is the solver's step with that torque law."""
-    solver, body, steps, dt = _or_skip(case[0], case[1]), heavy_top(), 30, 0.01
+    solver, body, steps, dt = case[1](), heavy_top(), 30, 0.01
     stepper = spinax.Stepper(solver, spinax.RigidBody(body.inertia), dt)
     out = kicked(stepper, gravity_by_hand, STATE0, jnp.asarray(steps))
     ref = spinax.integrate(body, STATE0, 0.0, steps * dt, dt, solver=solver)
