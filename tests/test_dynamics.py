@@ -13,7 +13,7 @@ from spinax.models._torque import split_damping
 
 
 def test_euler_equations_equal_the_lecture_component_form(rng):
-    """DESIGN.md example 8: ω̇_x = [T_x + ω_y ω_z (I_yy − I_zz)] / I_xx and cyclic."""
+    """docs/lecture.md, example 8: ω̇_x = [T_x + ω_y ω_z (I_yy − I_zz)] / I_xx and cyclic."""
     n = 50
     moments = rng.uniform(0.5, 1.0, size=(n, 3))
     omega, torque = rng.normal(size=(n, 3)), rng.normal(size=(n, 3))

@@ -1,4 +1,4 @@
-"""``spinax lecture``: the lecture's eight worked examples (DESIGN.md), computed with spinax.
+"""``spinax lecture``: the lecture's eight worked examples (docs/lecture.md), computed with spinax.
 
 Each example prints what the lecture asks for, computed by the library (nothing is typed in
 but the inputs), in spinax's conventions: ``R = R^GB`` (the lecture's direction-cosine matrix
