@@ -41,7 +41,7 @@ from jaxtyping import Array, ArrayLike, Float
 from .. import quaternion
 from .._math import cross, safe_norm
 from .._shapes import as_inexact, broadcast_batch, check_last_axis
-from ..special._jacobi import jacobi_with, landen
+from ..special._jacobi import jacobi_shifted, landen
 from ..special._legendre import legendre_reduced, periods
 
 Scalar = Float[Array, "*batch"]
@@ -137,31 +137,42 @@ class _Elliptic:
         self.k2 = jnp.where(k2 < 0.5, k2, 1 - mc)
         self.mc = jnp.where(k2 < 0.5, 1 - k2, mc)
         self.lam = _sign(m1) * _sign(m3) * _sign(I31) * _sqrt(d1 * I32 / (I1 * I2 * I3))
-        # Initial amplitude; (m2, m1) = 0 only for rotation about axis 3, where it is 0.
-        polar = (m1 == 0) & (m2 == 0)
-        phi0 = jnp.arctan2(
-            jnp.where(polar, 0, m2 * jnp.abs(self.a1)), jnp.where(polar, 1, jnp.abs(m1) * self.a2)
-        )
-        sn0, cn0 = jnp.sin(phi0), jnp.cos(phi0)
+        # Initial point from the components (not from its amplitude φ0 = atan2(sn0, cn0), whose
+        # cosine loses its relative digits near ±π/2, next to the intermediate axis).
+        x, y = jnp.abs(m1) * self.a2, m2 * jnp.abs(self.a1)
+        polar = (x == 0) & (y == 0)  # rotation about axis 3, where φ0 = 0
+        h = jnp.where(polar, 1, jnp.sqrt(x * x + y * y))
+        sn0, cn0 = jnp.where(polar, 0, y / h), jnp.where(polar, 1, x / h)
+        dn0 = jnp.sqrt(self.mc + self.k2 * cn0 * cn0)
         self.n = I3 * I21 / (I1 * (I2 - I3))
         self.root_1mn = jnp.sqrt(I2 * I31 / (I1 * I32))
         self.beta = jnp.abs(self.a3) / G
         self.rate = G / I3
         self.coefficient = G * I31 / (self.lam * I1 * I3)
-        # One Carlson run gives F(φ0) = u0 and Π(n; φ0) (|φ0| <= π/2, no continuation), and
-        # the complete Π(n|k²) for the continuation, at a finite stand-in on the separatrix
-        # (mc = 0), where am u never leaves (−π/2, π/2).
+        self.kc = jnp.sqrt(self.mc)
+        # One Carlson run gives F(φ0) and Π(n; φ0) (|φ0| <= π/2, no continuation), the complete
+        # K and Π(n|k²) for the continuation, and F(χ0) at the complementary amplitude
+        # (tan χ0 = cn0/(k' sn0): F(φ0) = sgn(φ0) (K − F(χ0)), DLMF 19.7.8) — stand-ins where
+        # mc = 0 (the separatrix: K = ∞, and am u never leaves (−π/2, π/2)).
         finite = self.mc > 0
-        ones, zeros = jnp.ones_like(phi0), jnp.zeros_like(phi0)
+        self.finite = finite
+        ones, zeros = jnp.ones_like(sn0), jnp.zeros_like(sn0)
+        k2, mc = jnp.where(finite, self.k2, 0), jnp.where(finite, self.mc, 1)
+        dn0_safe = jnp.where(finite, dn0, 1)
         f, pi = legendre_reduced(
-            jnp.stack([self.n, self.n]),
-            jnp.stack([sn0, ones]),
-            jnp.stack([cn0 * cn0, zeros]),
-            jnp.stack([self.k2, jnp.where(finite, self.k2, 0)]),
-            jnp.stack([self.mc, jnp.where(finite, self.mc, 1)]),
+            jnp.stack([self.n, self.n, self.n]),
+            jnp.stack([sn0, ones, jnp.where(finite, cn0 / dn0_safe, 0)]),
+            jnp.stack([cn0 * cn0, zeros, mc * sn0 * sn0 / (dn0_safe * dn0_safe)]),
+            jnp.stack([self.k2, k2, k2]),
+            jnp.stack([self.mc, mc, mc]),
         )
-        self.u0, self.pi_complete = f[0], pi[1]
-        self.phase0 = pi[0] - self._arctan(sn0, cn0, phi0)
+        self.quarter, self.pi_complete = f[1], pi[1]
+        # u0 = p0 K + r0 with the smaller remainder (the shifted Jacobi functions need |r| small).
+        shift = finite & (f[2] < jnp.abs(f[0]))
+        side = _sign(sn0)
+        self.p0 = jnp.where(shift, side, 0)
+        self.r0 = jnp.where(shift, -side * f[2], f[0])
+        self.phase0 = pi[0] - self._arctan(sn0, cn0, jnp.arctan2(sn0, cn0))
         self.landen = landen(self.k2, self.mc)
 
     def _arctan(self, sn, cn, am):
@@ -180,7 +191,10 @@ class _Elliptic:
 
     def __call__(self, t: Scalar):
         """``(m^J(t), ψ(t))``."""
-        sn, cn, dn, am = jacobi_with(self.landen, self.lam * t + self.u0)
+        w = self.r0 + self.lam * t
+        quarters = jnp.where(self.finite, jnp.round(w / jnp.where(self.finite, self.quarter, 1)), 0)
+        r = w - quarters * jnp.where(self.finite, self.quarter, 0)
+        sn, cn, dn, am = jacobi_shifted(self.landen, self.kc, self.p0 + quarters, r)
         m = jnp.stack([self.a1 * cn, self.a2 * sn, self.a3 * dn], axis=-1)
         psi = self.rate * t + self.coefficient * (self._phase(sn, cn, am) - self.phase0)
         return m, psi

@@ -95,12 +95,39 @@ def landen(m: Float[Array, "*batch"], mc: Float[Array, "*batch"]):
     bad = at_one | ~valid
     m_agm = jnp.where(bad, 0.5, m)
     mc_agm = jnp.where(bad, 0.5, mc)
-    return at_one, valid, m_agm, mc_agm, _agm(m_agm, mc_agm)
+    return at_one, valid, mc, m_agm, mc_agm, _agm(m_agm, mc_agm)
+
+
+def _near_one(u: Float[Array, "*batch"], mc: Float[Array, "*batch"]):
+    """``(sn, cn, dn, am)(u | 1 − mc)`` to first order in mc (DLMF 22.10.6–22.10.9, 22.16.iii)::
+
+        sn = tanh u + (mc/4)(tanh u − u sech² u)
+        cn = sech u − (mc/4)(sinh u − u sech u) tanh u
+        dn = sech u + (mc/4)(sinh u + u sech u) tanh u
+        am = gd u + (mc/4)(sinh u − u sech u)
+
+    Used at mc = 0 exactly, where it equals the m = 1 values and carries their derivative with
+    respect to mc (which the m = 1 formulas alone would drop). The first-order terms grow like
+    e^u, as the true sensitivity does; |u| is capped at 350 inside them so that mc · term
+    stays finite (0) in value.
+    """
+    sech = _sech(u)
+    tanh = jnp.tanh(u)
+    capped = jnp.clip(u, -350, 350)
+    sinh = jnp.sinh(capped)
+    u_sech = capped * _sech(capped)
+    quarter = mc / 4
+    return (
+        tanh + quarter * (tanh - u_sech * _sech(capped)),
+        sech - quarter * (sinh - u_sech) * tanh,
+        sech + quarter * (sinh + u_sech) * tanh,
+        2 * jnp.arctan(jnp.tanh(u / 2)) + quarter * (sinh - u_sech),
+    )
 
 
 def jacobi_with(landen_data, u: Float[Array, "*batch"]) -> tuple[Array, Array, Array, Array]:
     """``(sn, cn, dn, am)(u | m)`` from ``landen(m, mc)``; u broadcasts with m."""
-    at_one, valid, m_agm, mc_agm, (a, c) = landen_data
+    at_one, valid, mc, m_agm, mc_agm, (a, c) = landen_data
 
     def step(phi, ac):
         a_i, c_i = ac
@@ -110,9 +137,51 @@ def jacobi_with(landen_data, u: Float[Array, "*batch"]) -> tuple[Array, Array, A
     sn, cn = jnp.sin(phi), jnp.cos(phi)
     # 1 − m sn² written as (1 − m) + m cn²: no cancellation where sn² → 1 and m → 1.
     dn = jnp.sqrt(mc_agm + m_agm * cn * cn)
-    sech = _sech(u)
-    sn = jnp.where(at_one, jnp.tanh(u), sn)
-    cn = jnp.where(at_one, sech, cn)
-    dn = jnp.where(at_one, sech, dn)
-    am = jnp.where(at_one, 2 * jnp.arctan(jnp.tanh(u / 2)), phi)
-    return tuple(jnp.where(valid, f, jnp.nan) for f in (sn, cn, dn, am))
+    near_one = _near_one(u, jnp.where(at_one, mc, 0))
+    values = (
+        jnp.where(at_one, one, elliptic)
+        for one, elliptic in zip(near_one, (sn, cn, dn, phi), strict=True)
+    )
+    return tuple(jnp.where(valid, f, jnp.nan) for f in values)
+
+
+def jacobi_shifted(
+    landen_data,
+    complementary_modulus: Float[Array, "*batch"],
+    p: Float[Array, "*batch"],
+    r: Float[Array, "*batch"],
+) -> tuple[Array, Array, Array, Array]:
+    """``(sn, cn, dn, am)(u | m)`` at ``u = p K + r`` (p integer-valued, ``|r| <= K/2``).
+
+    The functions are evaluated at r and moved by p quarter periods (DLMF 22.4.3):
+    ``sn(u + 2K) = −sn u``, ``cn(u + 2K) = −cn u``, and for odd p
+    ``sn(K + r) = cd r``, ``cn(K + r) = −k' sd r``, ``dn(K + r) = k' nd r``,
+    ``am(K + r) = π/2 + arctan(k' sn r / cn r)``, with ``k' = √(1 − m)``. Near an odd multiple
+    of K (where cn and, for m → 1, dn are small) they keep their relative accuracy, which the
+    descending Landen transformation at u itself loses: its amplitude's absolute error
+    becomes the small functions' whole error (Fukushima, "Precise and fast computation of
+    Jacobian elliptic functions by conditional duplication", Numer. Math. 123, 585 (2013),
+    uses the same complementary argument).
+
+    Args:
+        landen_data: ``landen(m, 1 − m)``.
+        complementary_modulus: ``k' = √(1 − m)``.
+        p, r: the argument's quarter periods and remainder.
+
+    Returns:
+        ``(sn, cn, dn, am)`` at u; am is continuous and increasing in u.
+    """
+    sn, cn, dn, am = jacobi_with(landen_data, r)
+    half = jnp.floor(p / 2)
+    odd = p - 2 * half != 0
+    sign = jnp.where(half % 2 == 0, 1.0, -1.0).astype(r.dtype)
+    kc = complementary_modulus
+    dn_safe = jnp.where(odd, dn, 1)
+    shifted = (
+        cn / dn_safe,
+        -kc * sn / dn_safe,
+        kc / dn_safe,
+        jnp.pi / 2 + jnp.arctan2(kc * sn, cn),
+    )
+    sn, cn, dn, am = (jnp.where(odd, s, f) for s, f in zip(shifted, (sn, cn, dn, am), strict=True))
+    return sign * sn, sign * cn, dn, am + half * jnp.pi
