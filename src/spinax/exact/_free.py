@@ -43,6 +43,7 @@ from .._math import cross, safe_norm
 from .._shapes import as_inexact, broadcast_batch, check_last_axis
 from ..special._jacobi import jacobi_shifted, landen
 from ..special._legendre import legendre_reduced, periods
+from ._steady import steady_motion
 
 Scalar = Float[Array, "*batch"]
 
@@ -141,7 +142,7 @@ class _Elliptic:
         # cosine loses its relative digits near ±π/2, next to the intermediate axis).
         x, y = jnp.abs(m1) * self.a2, m2 * jnp.abs(self.a1)
         polar = (x == 0) & (y == 0)  # rotation about axis 3, where φ0 = 0
-        h = jnp.where(polar, 1, jnp.sqrt(x * x + y * y))
+        h = jnp.sqrt(jnp.where(polar, 1, x * x + y * y))
         sn0, cn0 = jnp.where(polar, 0, y / h), jnp.where(polar, 1, x / h)
         dn0 = jnp.sqrt(self.mc + self.k2 * cn0 * cn0)
         self.n = I3 * I21 / (I1 * (I2 - I3))
@@ -149,7 +150,7 @@ class _Elliptic:
         self.beta = jnp.abs(self.a3) / G
         self.rate = G / I3
         self.coefficient = G * I31 / (self.lam * I1 * I3)
-        self.kc = jnp.sqrt(self.mc)
+        self.kc = _sqrt(self.mc)
         # One Carlson run gives F(φ0) and Π(n; φ0) (|φ0| <= π/2, no continuation), the complete
         # K and Π(n|k²) for the continuation, and F(χ0) at the complementary amplitude
         # (tan χ0 = cn0/(k' sn0): F(φ0) = sgn(φ0) (K − F(χ0)), DLMF 19.7.8) — stand-ins where
@@ -200,29 +201,6 @@ class _Elliptic:
         return m, psi
 
 
-def _steady(moments, q0, omega0, m0, t):
-    """Rotation at constant ω: ``(q0 ⊗ exp(ω t/2), ω)`` in value (t of shape ``(*batch, 1)``).
-
-    The derivatives are those of the first-order perturbed motion about it, exact at a sphere
-    for every t: ``m(t) ≈ m0 + t m0 × ω0`` (ṁ = m × ω is first order in the asymmetry) and
-    ``q(t) ≈ q0 ⊗ r_e(2T t/G) ⊗ p(m(t))`` with e = m0/G (ψ̇ = 2T/G up to second order).
-    """
-    G = safe_norm(m0)
-    moving = G > 0
-    G_safe = jnp.where(moving, G, 1)
-    exact_q = quaternion.multiply(q0, quaternion.from_rotvec(omega0 * t))
-    m_lin = m0 + t * cross(m0, omega0)
-    omega_lin = m_lin / moments
-    e = jnp.where(moving[..., None], m0 / G_safe[..., None], jnp.zeros_like(m0).at[..., 2].set(1))
-    rate = jnp.where(moving, jnp.sum(m0 * omega0, axis=-1) / G_safe, 0)
-    q_lin = quaternion.multiply(
-        quaternion.multiply(q0, _about(e, rate[..., None] * t)), _align(m_lin, e, safe_norm(m_lin))
-    )
-    q_lin = jnp.where(moving[..., None], q_lin, exact_q)
-    sg = jax.lax.stop_gradient
-    return q_lin + sg(exact_q - q_lin), omega_lin + sg(omega0 - omega_lin)
-
-
 def _check_times(t: ArrayLike) -> Array:
     t = as_inexact(t)
     if t.ndim > 1:
@@ -256,11 +234,13 @@ def principal_flow(moments: Array, q0: Array, omega0: Array):
     def to_principal(v):
         return _apply(S_transpose, v)
 
-    d1, _, _ = _deltas(moments_j, m0_j)
+    d1, _, d3 = _deltas(moments_j, m0_j)
+    # m an eigenvector of the inertia: along axis a, b or c, or in a plane of equal moments.
     steady = (
         (moments_j[..., 0] == moments_j[..., 2])
         | (moments_j[..., 1] == moments_j[..., 2])
         | (d1 == 0)
+        | (d3 == 0)
         | ((m0_j[..., 0] == 0) & (m0_j[..., 2] == 0))
     )
     # Harmless stand-ins keep the elliptic branch finite (values and gradients) where unused.
@@ -274,6 +254,8 @@ def principal_flow(moments: Array, q0: Array, omega0: Array):
         jnp.stack([jnp.zeros_like(d1), jnp.zeros_like(d1), _sign(m0_j[..., 2])], axis=-1)
     )
     start = quaternion.multiply(q0, quaternion.conjugate(_align(m0, axis, safe_norm(m0))))
+    # ω = 0 where unused keeps the steady branch's derivatives (exp(A t)) finite there.
+    omega_steady = jnp.where(steady[..., None], omega0, 0)
 
     def at(t):
         t = jnp.broadcast_to(t, batch)
@@ -282,10 +264,10 @@ def principal_flow(moments: Array, q0: Array, omega0: Array):
         q = quaternion.multiply(
             quaternion.multiply(start, _about(axis, psi[..., None])), _align(m, axis, elliptic.G)
         )
-        q_steady, omega_steady = _steady(moments, q0, omega0, m0, t[..., None])
+        q_steady, omega_steady_t = steady_motion(moments, q0, omega_steady, t)
         return (
             jnp.where(steady[..., None], q_steady, q),
-            jnp.where(steady[..., None], omega_steady, m / moments),
+            jnp.where(steady[..., None], omega_steady_t, m / moments),
         )
 
     return at
