@@ -47,6 +47,10 @@ from ._steady import steady_motion
 
 Scalar = Float[Array, "*batch"]
 
+# Relative distance |m_⊥|/|m| from a principal axis below which derivatives are the steady
+# rotation's: their error O(δ) and the closed form's own, O(1e-16/δ), cross near 1e-8.
+NEAR_AXIS = 1e-8
+
 
 def _sqrt(x: Scalar) -> Scalar:
     """√max(x, 0) with a finite (zero) derivative at 0 (amplitudes of steady rotations)."""
@@ -254,8 +258,19 @@ def principal_flow(moments: Array, q0: Array, omega0: Array):
         jnp.stack([jnp.zeros_like(d1), jnp.zeros_like(d1), _sign(m0_j[..., 2])], axis=-1)
     )
     start = quaternion.multiply(q0, quaternion.conjugate(_align(m0, axis, safe_norm(m0))))
+    # Next to a principal axis the closed form's own derivatives lose digits (they pass through
+    # √Δ and amplitudes ~ the distance δ from the axis): there the derivatives are those of the
+    # steady rotation about the axis (error O(δ)), the value still the closed form's.
+    G_sq = jnp.sum(m0 * m0, axis=-1, keepdims=True)
+    nearest = jnp.argmax(m0 * m0, axis=-1, keepdims=True) == jnp.broadcast_to(
+        jnp.arange(3), m0.shape
+    )
+    off_axis = jnp.sum(jnp.where(nearest, 0, m0 * m0), axis=-1, keepdims=True)
+    near = (off_axis < NEAR_AXIS**2 * G_sq)[..., 0] & ~steady
+    sg = jax.lax.stop_gradient
+    omega_axis = omega0 - sg(jnp.where(nearest, 0, omega0))
     # ω = 0 where unused keeps the steady branch's derivatives (exp(A t)) finite there.
-    omega_steady = jnp.where(steady[..., None], omega0, 0)
+    omega_steady = jnp.where(steady[..., None], omega0, jnp.where(near[..., None], omega_axis, 0))
 
     def at(t):
         t = jnp.broadcast_to(t, batch)
@@ -264,10 +279,15 @@ def principal_flow(moments: Array, q0: Array, omega0: Array):
         q = quaternion.multiply(
             quaternion.multiply(start, _about(axis, psi[..., None])), _align(m, axis, elliptic.G)
         )
+        omega = m / moments
         q_steady, omega_steady_t = steady_motion(moments, q0, omega_steady, t)
+        q_near = q_steady + sg(q - q_steady)
+        omega_near = omega_steady_t + sg(omega - omega_steady_t)
         return (
-            jnp.where(steady[..., None], q_steady, q),
-            jnp.where(steady[..., None], omega_steady_t, m / moments),
+            jnp.where(steady[..., None], q_steady, jnp.where(near[..., None], q_near, q)),
+            jnp.where(
+                steady[..., None], omega_steady_t, jnp.where(near[..., None], omega_near, omega)
+            ),
         )
 
     return at

@@ -23,6 +23,13 @@ from ._args import float_arrays
 STEPS = 20
 
 
+def _root(x: Float[Array, "*batch"]) -> Float[Array, "*batch"]:
+    """``√x`` with a zero (not NaN) derivative at x = 0, where an argument such as cos²(π/2) of a
+    complete integral sits: its tangent is zero there, and ``0 · ∞`` would poison forward mode."""
+    positive = x > 0
+    return jnp.where(positive, jnp.sqrt(jnp.where(positive, x, 1)), 0)
+
+
 def _rc(
     x: Float[Array, "*batch"], y: Float[Array, "*batch"], d: Float[Array, "*batch"]
 ) -> Float[Array, "*batch"]:
@@ -103,7 +110,7 @@ def rf_and_rj(
 
     def step(carry, _):
         xk, yk, zk, pk, mean_f, mean_j, total, power = carry  # power = 4^-k
-        rx, ry, rz = jnp.sqrt(xk), jnp.sqrt(yk), jnp.sqrt(zk)
+        rx, ry, rz = _root(xk), _root(yk), _root(zk)
         lam = rx * ry + ry * rz + rz * rx
         if with_j:
             rp = jnp.sqrt(pk)
