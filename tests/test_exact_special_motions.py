@@ -1,0 +1,253 @@
+"""spinax.exact at special motions (issue 12): next to and exactly on steady spins about each
+principal axis, on both sides of and on the separatrix, symmetric tops in their plane of equal
+moments, full tensors, long times. Values against DOP853 at rtol = atol = 1e-13 (and an
+elementary closed form in 40-digit mpmath for tops at long times); jax.grad, jax.jvp and
+jax.jacfwd against central differences of DOP853."""
+
+import jax
+import jax.numpy as jnp
+import mpmath
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+from test_exact import _diag, _integrate, _orientation_error
+from test_solver_battery import run
+
+import spinax
+from spinax import quaternion, solvers
+from spinax.exact import free_motion, free_motion_principal
+
+free_principal = jax.jit(free_motion_principal)
+
+Q0 = Rotation.from_rotvec([0.3, -0.2, 0.5]).as_quat(scalar_first=True)
+
+
+def _special_motions():
+    """(moments, ω0) rows: ε = 1e-16 … 1e-6 off (and exactly on) each principal axis of
+    I = (1, 2, 3) and of (2.5, 0.8, 1.7), the issue's separatrix body on it and 1e-9 to either
+    side, a symmetric top in and next to its plane of equal moments, and a top about its axis."""
+    rows = []
+    for moments, spin in [((1.0, 2.0, 3.0), 2.0), ((2.5, 0.8, 1.7), -1.3)]:
+        for axis in range(3):
+            for eps in (0.0, 1e-16, 1e-14, 1e-12, 1e-9, 1e-6):
+                w = np.array([eps, -0.7 * eps, 0.4 * eps])
+                w[axis] = spin
+                rows.append((moments, w))
+    for offset in (0.0, 1e-9, -1e-9):  # Δ2 = 0 at (1, 0.3, 1): m3² I32/I3 = m1² I21/I1
+        rows.append(((1.0, 2.5, 3.0), np.array([1.0 + offset, 0.3, 1.0])))
+    rows += [
+        ((1.0, 1.0, 2.0), np.array([0.3, -1.0, 0.0])),
+        ((1.0, 1.0, 2.0), np.array([0.3, -1.0, 1e-12])),
+        ((3.0, 9.0, 9.0), np.array([2e-13, 0.6, -0.8])),
+        ((3.0, 9.0, 9.0), np.array([1.2, 0.0, 0.0])),
+    ]
+    moments, w0 = (np.array(c) for c in zip(*rows, strict=True))
+    return moments, np.broadcast_to(Q0, (len(w0), 4)).copy(), w0
+
+
+T_VALUES = np.array([0.0, 2.0, 5.0])
+
+
+@pytest.fixture(scope="module")
+def special():
+    moments, q0, w0 = _special_motions()
+    q_ref, w_ref = _integrate(_diag(moments), q0, w0, T_VALUES)
+    return moments, q0, w0, q_ref, w_ref
+
+
+def test_values_at_special_motions(special):
+    """Angle error at most 1e-12 at t = 2 and 5 (the issue: 1.2e-4 rad at ε = 1e-12 and 1.33 rad
+    at ε = 1e-16 off the intermediate axis). At these times a one-ulp change of ω0 moves the
+    reference by less than 1e-13 (e^{λt} ε_mach), so 1e-12 is the binding bound."""
+    moments, q0, w0, q_ref, w_ref = special
+    q, w = free_principal(moments, q0, w0, T_VALUES)
+    angle = 2 * _orientation_error(q, q_ref)
+    assert angle.max() < 1e-12, np.unravel_index(angle.argmax(), angle.shape)
+    np.testing.assert_allclose(w, w_ref, rtol=0, atol=1e-12)
+
+
+def test_full_tensor_along_its_float64_intermediate_eigenvector():
+    """A full InertiaTensor with ω0 along its numerically computed intermediate eigenvector
+    (the issue: 0.36 rad), and 1e-12 off it."""
+    V = Rotation.from_rotvec([0.4, -1.3, 0.9]).as_matrix()
+    tensor = V @ np.diag([1.3, 2.1, 0.7]) @ V.T
+    axis = np.linalg.eigh(tensor)[1][:, 1]
+    w0 = np.stack([2 * axis, 2 * axis + np.array([1e-12, -1e-12, 0.0])])
+    q0 = np.broadcast_to(Q0, (2, 4))
+    tensors = np.broadcast_to(tensor, (2, 3, 3))
+    t = np.array([0.0, 2.0, 4.0])
+    state = jax.jit(free_motion)(
+        spinax.InertiaTensor(tensors, physical=False), spinax.State(q0, w0), t
+    )
+    q_ref, w_ref = _integrate(tensors, q0, w0, t)
+    assert 2 * _orientation_error(state.q, q_ref).max() < 1e-12
+    np.testing.assert_allclose(state.omega, w_ref, rtol=0, atol=1e-12)
+
+
+def test_exact_free_splitting_next_to_the_intermediate_axis():
+    """ExactFreeSplitting (dt = 0.01, torque-free) inherits the flow: the issue found 6e-3 rad
+    at ε = 1e-12; 200 exact steps now stay within 200 roundings of the reference."""
+    body = spinax.RigidBody(spinax.PrincipalMoments(jnp.array([1.0, 2.0, 3.0])))
+    w0 = np.array([1e-12, 2.0, 1e-12])
+    state0 = spinax.State(jnp.asarray(Q0), jnp.asarray(w0))
+    y = run(solvers.ExactFreeSplitting(), body, state0, jnp.asarray(0.01), jnp.asarray(200))
+    q_ref, w_ref = _integrate(_diag([[1.0, 2.0, 3.0]]), Q0[None], w0[None], np.array([0.0, 2.0]))
+    assert 2 * _orientation_error(y.q, q_ref[-1, 0]) < 1e-12
+    np.testing.assert_allclose(y.omega, w_ref[-1, 0], rtol=0, atol=1e-12)
+
+
+# --- derivatives of the true flow ---
+
+GRADIENT_CASES = [  # (moments, ω0, t)
+    ((1.0, 2.0, 3.0), (0.0, 0.0, 2.0), 10.0),  # issue 2: exactly about the major axis
+    ((1.0, 1.0, 2.0), (0.3, -1.0, 0.0), 3.0),  # issue 2: in the plane of equal moments
+    ((1.0, 2.5, 3.0), (1.0, 0.3, 1.0), 5.0),  # issue 3: exactly on the separatrix
+    ((1.0, 2.5, 3.0), (1.0 + 1e-9, 0.3, 1.0), 5.0),  # just off it
+    ((1.0, 2.0, 3.0), (0.0, 2.0, 0.0), 2.0),  # exactly about the intermediate axis
+    ((1.0, 2.0, 3.0), (1e-12, 2.0, -1e-12), 2.0),  # next to it
+    ((1.0, 2.0, 3.0), (2.0, 1e-9, 1e-9), 3.0),  # next to the minor axis
+    ((2.5, 0.8, 1.7), (3e-8, -1.3, 3e-8), 3.0),  # next to an axis of another body
+    ((2.5, 0.8, 1.7), (0.6, 1e-16, -0.9), 2.5),  # ω2 = 1e-16 (not steady)
+    ((3.0, 9.0, 9.0), (1.2, 0.0, 0.0), 4.0),  # a prolate top about its axis
+]
+
+
+def _state(moments, w0, t):
+    """(q, ω) at t as one vector of 7, for one body."""
+    q, w = free_motion_principal(moments, jnp.asarray(Q0), w0, t)
+    return jnp.concatenate([q, w])
+
+
+_jacobian = jax.jit(jax.vmap(jax.jacfwd(_state, argnums=(0, 1))))
+_weights = np.random.default_rng(12).normal(size=7)
+_gradient = jax.jit(
+    jax.vmap(jax.grad(lambda moments, w, t: _weights @ _state(moments, w, t), argnums=(0, 1)))
+)
+_directional = jax.jit(
+    jax.vmap(lambda moments, w, t, dI, dw: jax.jvp(_state, (moments, w, t), (dI, dw, 0.0)))
+)
+
+
+@pytest.fixture(scope="module")
+def central_differences():
+    """∂(q, ω)/∂(I, ω0) of DOP853 by central differences (h = 1e-5): (N, 7, 6)."""
+    moments, w0, t = (np.array(c, dtype=float) for c in zip(*GRADIENT_CASES, strict=True))
+    h = 1e-5
+    steps = np.concatenate([h * np.eye(6), -h * np.eye(6)])  # (12, 6): ±h along each input
+    ends = np.zeros((len(t), 12, 7))
+    for span in np.unique(t):  # one DOP853 run per final time, all cases and steps together
+        cases = np.nonzero(t == span)[0]
+        bodies = (moments[cases, None] + steps[:, :3]).reshape(-1, 3)
+        w = (w0[cases, None] + steps[:, 3:]).reshape(-1, 3)
+        q, omega = _integrate(
+            _diag(bodies), np.broadcast_to(Q0, (len(w), 4)), w, np.array([0, span])
+        )
+        ends[cases] = np.concatenate([q[-1], omega[-1]], axis=-1).reshape(len(cases), 12, 7)
+    columns = [(ends[:, k] - ends[:, k + 6]) / (2 * h) for k in range(6)]
+    return moments, w0, t, np.stack(columns, axis=-1)
+
+
+def test_jacfwd_grad_and_jvp_match_central_differences_of_the_reference(central_differences):
+    """The issue's cases (∂q1/∂ω0 = (−0.0453, 0.1398, 0) for (−0.1915, 0.1242, 0); ∂q1/∂I of
+    the top (−0.899, 0.899, 0) for (2.239, −2.239, 0); the separatrix 8% off) and more: each
+    Jacobian within 1e-6 of its largest entry, for forward, reverse and directional modes."""
+    moments, w0, t, fd = central_differences
+    dI, dw = _jacobian(moments, w0, t)
+    jacobian = np.concatenate([np.asarray(dI), np.asarray(dw)], axis=-1)
+    scale = np.abs(fd).max(axis=(1, 2), keepdims=True)
+    assert np.all(np.abs(jacobian - fd) <= 1e-6 * scale), np.abs(jacobian - fd).max(axis=(1, 2))
+    g_moments, g_w0 = _gradient(moments, w0, t)
+    expected = np.einsum("k,nkj->nj", _weights, fd)
+    g = np.concatenate([np.asarray(g_moments), np.asarray(g_w0)], axis=-1)
+    assert np.all(np.abs(g - expected) <= 1e-6 * scale[:, 0])
+    direction = np.random.default_rng(3).normal(size=(len(t), 6))
+    _, tangent = _directional(moments, w0, t, direction[:, :3], direction[:, 3:])
+    assert np.all(np.abs(tangent - np.einsum("nkj,nj->nk", fd, direction)) <= 6e-6 * scale[:, 0])
+
+
+# --- float32 ---
+
+
+def test_float32_at_the_special_motions(special):
+    """float32: finite values within float32's floor of the float64 reference (at t = 2, 5:
+    ~1e-6 rad), and finite gradients, at every special motion."""
+    moments, q0, w0, q_ref, _ = special
+    f32 = (a.astype(np.float32) for a in (moments, q0, w0, T_VALUES))
+    q, w = free_principal(*f32)
+    assert q.dtype == jnp.float32
+    assert np.all(np.isfinite(q)) and np.all(np.isfinite(w))
+    assert 2 * _orientation_error(q, q_ref).max() < 2e-5
+
+    def loss(moments, w0):
+        q, w = free_motion_principal(moments, q0.astype(np.float32), w0, np.float32(5.0))
+        return jnp.sum(q[..., 1]) + jnp.sum(w)
+
+    grads = jax.jit(jax.grad(loss, argnums=(0, 1)))(
+        moments.astype(np.float32), w0.astype(np.float32)
+    )
+    assert all(g.dtype == jnp.float32 and np.all(np.isfinite(g)) for g in grads)
+
+
+# --- long times ---
+
+
+def _top_reference(I1, I3, w0, t, ulps=0):
+    """The symmetric top I = (I1, I1, I3) in 40 digits: ``q(t) = exp(L^G t/(2 I1)) ⊗ q0 ⊗
+    exp(e3 (1/I3 − 1/I1) L3 t/2)`` (ω = L/I1 + (1/I3 − 1/I1) L3 e3: two commuting constant
+    rotations, one global, one in the body), with ω0 moved by ``ulps`` units in the last place."""
+    mpmath.mp.dps = 40
+    w0 = [mpmath.mpf(float(np.nextafter(x, np.inf) if ulps else x)) for x in w0]
+    L = [I1 * w0[0], I1 * w0[1], I3 * w0[2]]
+    q0 = [mpmath.mpf(float(x)) for x in Q0]
+
+    def mul(a, b):
+        return [
+            a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3],
+            a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2],
+            a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1],
+            a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0],
+        ]
+
+    def exp(v, s):
+        n = mpmath.sqrt(sum(x * x for x in v))
+        return [mpmath.cos(n * s / 2)] + [x / n * mpmath.sin(n * s / 2) for x in v]
+
+    rotate = mul(mul(q0, [0, *L]), [q0[0], -q0[1], -q0[2], -q0[3]])[1:]
+    body = exp([0, 0, (1 / mpmath.mpf(I3) - 1 / mpmath.mpf(I1)) * L[2]], mpmath.mpf(t))
+    q = mul(mul(exp(rotate, mpmath.mpf(t) / I1), q0), body)
+    return np.array([float(x) for x in q])
+
+
+LONG_TIMES = (1e2, 1e4, 1e6)
+
+
+def test_long_times_against_the_input_rounding_floor():
+    """A top with |ω| ≈ 10 at t = 1e2, 1e4, 1e6: the angle error is at most 10× what a one-ulp
+    change of ω0 moves the 40-digit reference (the floor grows like t·ε_mach·|ω|)."""
+    I1, I3, w0 = 2.0, 3.0, np.array([6.0, -3.0, 7.0])
+    q = np.asarray(
+        free_principal(
+            np.array([I1, I1, I3]), np.asarray(Q0), w0, np.array(LONG_TIMES, dtype=float)
+        )[0]
+    )
+    for k, t in enumerate(LONG_TIMES):
+        exact, moved = _top_reference(I1, I3, w0, t), _top_reference(I1, I3, w0, t, ulps=1)
+        floor = 2 * _orientation_error(moved, exact)
+        assert 2 * _orientation_error(q[k], exact) <= max(1e-12, 10 * floor), (t, floor)
+
+
+def test_steady_spins_from_the_identity_and_a_half_turn():
+    """Steady spins from q0 = identity and a 180° turn: values and gradients finite."""
+    q0 = np.array([[1.0, 0, 0, 0], [0.0, 1, 0, 0]])
+    w0 = np.array([[0.0, 0.0, 2.0], [0.0, 2.0, 0.0]])
+    moments = np.array([[1.0, 2.0, 3.0]] * 2)
+    grad = jax.jit(
+        jax.grad(
+            lambda moments, w: jnp.sum(free_motion_principal(moments, q0, w, 3.0)[0] ** 3),
+            argnums=(0, 1),
+        )
+    )(moments, w0)
+    assert all(np.all(np.isfinite(g)) for g in grad)
+    np.testing.assert_allclose(
+        quaternion.norm(free_principal(moments, q0, w0, 3.0)[0]), 1.0, atol=1e-15
+    )
