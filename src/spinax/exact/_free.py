@@ -30,8 +30,16 @@ the arctangent taken continuously in am u, and Π continued quasi-periodically.
 Degenerate bodies need no special formula: a symmetric top has k² = 0 exactly (sn = sin, dn = 1,
 Π = φ: uniform precession), on either side of its symmetry axis. Only steady rotations (a
 sphere, ω along a principal axis or in the plane of two equal moments, ω = 0) take the branch
-``q(t) = q0 ⊗ exp(ω t/2)``; it is written so that its derivatives with respect to the moments
-are those of the first-order perturbed motion, which keeps gradients right at a sphere.
+``q(t) = q0 ⊗ exp(ω t/2)`` of ``_steady``, whose derivatives are those of the true flow (the
+variational equations about it); within ``NEAR_AXIS`` of a principal axis the closed form keeps
+the value and the steady rotation about the axis gives the derivatives.
+
+Accuracy wherever ω lies: the Jacobi functions are evaluated at ``u = p K + r`` with |r| <= K/2
+(``jacobi_shifted``), and the initial point from the components of m rather than from φ0, so
+that cn and dn keep their relative digits next to the intermediate axis (where k² → 1 and the
+closed form would otherwise lose all of them, e.g. 1.3 rad at 1e-16 off the axis). On the
+separatrix (mc = 0) the hyperbolic forms carry their first-order dependence on mc, so the
+derivatives across it are right.
 """
 
 import jax
@@ -146,7 +154,7 @@ class _Elliptic:
         # cosine loses its relative digits near ±π/2, next to the intermediate axis).
         x, y = jnp.abs(m1) * self.a2, m2 * jnp.abs(self.a1)
         polar = (x == 0) & (y == 0)  # rotation about axis 3, where φ0 = 0
-        h = jnp.sqrt(jnp.where(polar, 1, x * x + y * y))
+        h = jnp.hypot(jnp.where(polar, 1, x), y)  # scaled: x², y² may underflow in float32
         sn0, cn0 = jnp.where(polar, 0, y / h), jnp.where(polar, 1, x / h)
         dn0 = jnp.sqrt(self.mc + self.k2 * cn0 * cn0)
         self.n = I3 * I21 / (I1 * (I2 - I3))
