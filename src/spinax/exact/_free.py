@@ -194,10 +194,9 @@ class _Elliptic:
         a = self.root_1mn
         return self.beta / a * (am + jnp.arctan((a - 1) * sn * cn / (cn * cn + a * sn * sn)))
 
-    def _phase(self, sn, cn, am):
+    def _phase(self, sn, cn, am, j):
         """Φ(u) from the Jacobi functions of u (``am = φ' + jπ``: ``sin φ' = ±sn``,
         ``cos² φ' = cn²``)."""
-        j = jnp.round(am / jnp.pi)
         s = jnp.where(j % 2 == 0, sn, -sn)
         _, pi = legendre_reduced(self.n, s, cn * cn, self.k2, self.mc)
         return pi + periods(j, self.pi_complete) - self._arctan(sn, cn, am)
@@ -207,9 +206,9 @@ class _Elliptic:
         w = self.r0 + self.lam * t
         quarters = jnp.where(self.finite, jnp.round(w / jnp.where(self.finite, self.quarter, 1)), 0)
         r = w - quarters * jnp.where(self.finite, self.quarter, 0)
-        sn, cn, dn, am = jacobi_shifted(self.landen, self.kc, self.p0 + quarters, r)
+        sn, cn, dn, am, j = jacobi_shifted(self.landen, self.kc, self.p0 + quarters, r)
         m = jnp.stack([self.a1 * cn, self.a2 * sn, self.a3 * dn], axis=-1)
-        psi = self.rate * t + self.coefficient * (self._phase(sn, cn, am) - self.phase0)
+        psi = self.rate * t + self.coefficient * (self._phase(sn, cn, am, j) - self.phase0)
         return m, psi
 
 

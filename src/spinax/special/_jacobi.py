@@ -150,7 +150,7 @@ def jacobi_shifted(
     complementary_modulus: Float[Array, "*batch"],
     p: Float[Array, "*batch"],
     r: Float[Array, "*batch"],
-) -> tuple[Array, Array, Array, Array]:
+) -> tuple[Array, Array, Array, Array, Array]:
     """``(sn, cn, dn, am)(u | m)`` at ``u = p K + r`` (p integer-valued, ``|r| <= K/2``).
 
     The functions are evaluated at r and moved by p quarter periods (DLMF 22.4.3):
@@ -169,7 +169,9 @@ def jacobi_shifted(
         p, r: the argument's quarter periods and remainder.
 
     Returns:
-        ``(sn, cn, dn, am)`` at u; am is continuous and increasing in u.
+        ``(sn, cn, dn, am, j)`` at u; am is continuous and increasing in u, and j is the integer
+        nearest am/π, decided from (p, r) rather than from am (which rounds to exactly π/2 when
+        ``k' sn r`` is below its last digit, and the side matters for Π near m = 1).
     """
     sn, cn, dn, am = jacobi_with(landen_data, r)
     half = jnp.floor(p / 2)
@@ -184,4 +186,5 @@ def jacobi_shifted(
         jnp.pi / 2 + jnp.arctan2(kc * sn, cn),
     )
     sn, cn, dn, am = (jnp.where(odd, s, f) for s, f in zip(shifted, (sn, cn, dn, am), strict=True))
-    return sign * sn, sign * cn, dn, am + half * jnp.pi
+    nearest = half + jnp.where(odd & (sn > 0), 1, 0)
+    return sign * sn, sign * cn, dn, am + half * jnp.pi, nearest
