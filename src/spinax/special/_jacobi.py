@@ -177,6 +177,7 @@ def jacobi_shifted(
     half = jnp.floor(p / 2)
     odd = p - 2 * half != 0
     sign = jnp.where(half % 2 == 0, 1.0, -1.0).astype(r.dtype)
+    nearest = half + jnp.where(odd & (sn > 0), 1, 0)  # past the odd quarter: sn r > 0
     kc = complementary_modulus
     dn_safe = jnp.where(odd, dn, 1)
     shifted = (
@@ -186,5 +187,4 @@ def jacobi_shifted(
         jnp.pi / 2 + jnp.arctan2(kc * sn, cn),
     )
     sn, cn, dn, am = (jnp.where(odd, s, f) for s, f in zip(shifted, (sn, cn, dn, am), strict=True))
-    nearest = half + jnp.where(odd & (sn > 0), 1, 0)
     return sign * sn, sign * cn, dn, am + half * jnp.pi, nearest
