@@ -254,17 +254,6 @@ def principal_flow(moments: Array, q0: Array, omega0: Array):
         | (d3 == 0)
         | ((m0_j[..., 0] == 0) & (m0_j[..., 2] == 0))
     )
-    # Harmless stand-ins keep the elliptic branch finite (values and gradients) where unused.
-    dummy_moments = jnp.broadcast_to(jnp.array([1.0, 2.0, 3.0], moments.dtype), moments.shape)
-    dummy_m = jnp.broadcast_to(jnp.array([0.1, 0.1, 1.0], moments.dtype), moments.shape)
-    elliptic = _Elliptic(
-        jnp.where(steady[..., None], dummy_moments, moments_j),
-        jnp.where(steady[..., None], dummy_m, m0_j),
-    )
-    axis = to_principal(
-        jnp.stack([jnp.zeros_like(d1), jnp.zeros_like(d1), _sign(m0_j[..., 2])], axis=-1)
-    )
-    start = quaternion.multiply(q0, quaternion.conjugate(_align(m0, axis, safe_norm(m0))))
     # Next to a principal axis the closed form's own derivatives lose digits (they pass through
     # √Δ and amplitudes ~ the distance δ from the axis): there the derivatives are those of the
     # steady rotation about the axis (error O(δ)), the value still the closed form's.
@@ -275,6 +264,20 @@ def principal_flow(moments: Array, q0: Array, omega0: Array):
     off_axis = jnp.sum(jnp.where(nearest, 0, m0 * m0), axis=-1, keepdims=True)
     near = (off_axis < NEAR_AXIS**2 * G_sq)[..., 0] & ~steady
     sg = jax.lax.stop_gradient
+    # Harmless stand-ins keep the elliptic branch finite (values and gradients) where unused.
+    dummy_moments = jnp.broadcast_to(jnp.array([1.0, 2.0, 3.0], moments.dtype), moments.shape)
+    dummy_m = jnp.broadcast_to(jnp.array([0.1, 0.1, 1.0], moments.dtype), moments.shape)
+    # Near an axis only the elliptic value is used: no derivative through it (it may overflow).
+    elliptic = _Elliptic(
+        jnp.where(
+            steady[..., None], dummy_moments, jnp.where(near[..., None], sg(moments_j), moments_j)
+        ),
+        jnp.where(steady[..., None], dummy_m, jnp.where(near[..., None], sg(m0_j), m0_j)),
+    )
+    axis = to_principal(
+        jnp.stack([jnp.zeros_like(d1), jnp.zeros_like(d1), _sign(m0_j[..., 2])], axis=-1)
+    )
+    start = quaternion.multiply(q0, quaternion.conjugate(_align(m0, axis, safe_norm(m0))))
     omega_axis = omega0 - sg(jnp.where(nearest, 0, omega0))
     # ω = 0 where unused keeps the steady branch's derivatives (exp(A t)) finite there.
     omega_steady = jnp.where(steady[..., None], omega0, jnp.where(near[..., None], omega_axis, 0))
