@@ -30,8 +30,16 @@ the arctangent taken continuously in am u, and Π continued quasi-periodically.
 Degenerate bodies need no special formula: a symmetric top has k² = 0 exactly (sn = sin, dn = 1,
 Π = φ: uniform precession), on either side of its symmetry axis. Only steady rotations (a
 sphere, ω along a principal axis or in the plane of two equal moments, ω = 0) take the branch
-``q(t) = q0 ⊗ exp(ω t/2)``; it is written so that its derivatives with respect to the moments
-are those of the first-order perturbed motion, which keeps gradients right at a sphere.
+``q(t) = q0 ⊗ exp(ω t/2)`` of ``_steady``, whose derivatives are those of the true flow (the
+variational equations about it); within ``NEAR_AXIS`` of a principal axis the closed form keeps
+the value and the steady rotation about the axis gives the derivatives.
+
+Accuracy wherever ω lies: the Jacobi functions are evaluated at ``u = p K + r`` with |r| <= K/2
+(``jacobi_shifted``), and the initial point from the components of m rather than from φ0, so
+that cn and dn keep their relative digits next to the intermediate axis (where k² → 1 and the
+closed form would otherwise lose all of them, e.g. 1.3 rad at 1e-16 off the axis). On the
+separatrix (mc = 0) the hyperbolic forms carry their first-order dependence on mc, so the
+derivatives across it are right.
 """
 
 import jax
@@ -41,10 +49,15 @@ from jaxtyping import Array, ArrayLike, Float
 from .. import quaternion
 from .._math import cross, safe_norm
 from .._shapes import as_inexact, broadcast_batch, check_last_axis
-from ..special._jacobi import jacobi_with, landen
+from ..special._jacobi import jacobi_shifted, landen
 from ..special._legendre import legendre_reduced, periods
+from ._steady import steady_motion
 
 Scalar = Float[Array, "*batch"]
+
+# Relative distance |m_⊥|/|m| from a principal axis below which derivatives are the steady
+# rotation's: their error O(δ) and the closed form's own, O(1e-16/δ), cross near 1e-8.
+NEAR_AXIS = 1e-8
 
 
 def _sqrt(x: Scalar) -> Scalar:
@@ -137,31 +150,42 @@ class _Elliptic:
         self.k2 = jnp.where(k2 < 0.5, k2, 1 - mc)
         self.mc = jnp.where(k2 < 0.5, 1 - k2, mc)
         self.lam = _sign(m1) * _sign(m3) * _sign(I31) * _sqrt(d1 * I32 / (I1 * I2 * I3))
-        # Initial amplitude; (m2, m1) = 0 only for rotation about axis 3, where it is 0.
-        polar = (m1 == 0) & (m2 == 0)
-        phi0 = jnp.arctan2(
-            jnp.where(polar, 0, m2 * jnp.abs(self.a1)), jnp.where(polar, 1, jnp.abs(m1) * self.a2)
-        )
-        sn0, cn0 = jnp.sin(phi0), jnp.cos(phi0)
+        # Initial point from the components (not from its amplitude φ0 = atan2(sn0, cn0), whose
+        # cosine loses its relative digits near ±π/2, next to the intermediate axis).
+        x, y = jnp.abs(m1) * self.a2, m2 * jnp.abs(self.a1)
+        polar = (x == 0) & (y == 0)  # rotation about axis 3, where φ0 = 0
+        h = jnp.hypot(jnp.where(polar, 1, x), y)  # scaled: x², y² may underflow in float32
+        sn0, cn0 = jnp.where(polar, 0, y / h), jnp.where(polar, 1, x / h)
+        dn0 = jnp.sqrt(self.mc + self.k2 * cn0 * cn0)
         self.n = I3 * I21 / (I1 * (I2 - I3))
         self.root_1mn = jnp.sqrt(I2 * I31 / (I1 * I32))
         self.beta = jnp.abs(self.a3) / G
         self.rate = G / I3
         self.coefficient = G * I31 / (self.lam * I1 * I3)
-        # One Carlson run gives F(φ0) = u0 and Π(n; φ0) (|φ0| <= π/2, no continuation), and
-        # the complete Π(n|k²) for the continuation, at a finite stand-in on the separatrix
-        # (mc = 0), where am u never leaves (−π/2, π/2).
+        self.kc = _sqrt(self.mc)
+        # One Carlson run gives F(φ0) and Π(n; φ0) (|φ0| <= π/2, no continuation), the complete
+        # K and Π(n|k²) for the continuation, and F(χ0) at the complementary amplitude
+        # (tan χ0 = cn0/(k' sn0): F(φ0) = sgn(φ0) (K − F(χ0)), DLMF 19.7.8) — stand-ins where
+        # mc = 0 (the separatrix: K = ∞, and am u never leaves (−π/2, π/2)).
         finite = self.mc > 0
-        ones, zeros = jnp.ones_like(phi0), jnp.zeros_like(phi0)
+        self.finite = finite
+        ones, zeros = jnp.ones_like(sn0), jnp.zeros_like(sn0)
+        k2, mc = jnp.where(finite, self.k2, 0), jnp.where(finite, self.mc, 1)
+        dn0_safe = jnp.where(finite, dn0, 1)
         f, pi = legendre_reduced(
-            jnp.stack([self.n, self.n]),
-            jnp.stack([sn0, ones]),
-            jnp.stack([cn0 * cn0, zeros]),
-            jnp.stack([self.k2, jnp.where(finite, self.k2, 0)]),
-            jnp.stack([self.mc, jnp.where(finite, self.mc, 1)]),
+            jnp.stack([self.n, self.n, self.n]),
+            jnp.stack([sn0, ones, jnp.where(finite, cn0 / dn0_safe, 0)]),
+            jnp.stack([cn0 * cn0, zeros, mc * sn0 * sn0 / (dn0_safe * dn0_safe)]),
+            jnp.stack([self.k2, k2, k2]),
+            jnp.stack([self.mc, mc, mc]),
         )
-        self.u0, self.pi_complete = f[0], pi[1]
-        self.phase0 = pi[0] - self._arctan(sn0, cn0, phi0)
+        self.quarter, self.pi_complete = f[1], pi[1]
+        # u0 = p0 K + r0 with the smaller remainder (the shifted Jacobi functions need |r| small).
+        shift = finite & (f[2] < jnp.abs(f[0]))
+        side = _sign(sn0)
+        self.p0 = jnp.where(shift, side, 0)
+        self.r0 = jnp.where(shift, -side * f[2], f[0])
+        self.phase0 = pi[0] - self._arctan(sn0, cn0, jnp.arctan2(sn0, cn0))
         self.landen = landen(self.k2, self.mc)
 
     def _arctan(self, sn, cn, am):
@@ -170,43 +194,22 @@ class _Elliptic:
         a = self.root_1mn
         return self.beta / a * (am + jnp.arctan((a - 1) * sn * cn / (cn * cn + a * sn * sn)))
 
-    def _phase(self, sn, cn, am):
+    def _phase(self, sn, cn, am, j):
         """Φ(u) from the Jacobi functions of u (``am = φ' + jπ``: ``sin φ' = ±sn``,
         ``cos² φ' = cn²``)."""
-        j = jnp.round(am / jnp.pi)
         s = jnp.where(j % 2 == 0, sn, -sn)
         _, pi = legendre_reduced(self.n, s, cn * cn, self.k2, self.mc)
         return pi + periods(j, self.pi_complete) - self._arctan(sn, cn, am)
 
     def __call__(self, t: Scalar):
         """``(m^J(t), ψ(t))``."""
-        sn, cn, dn, am = jacobi_with(self.landen, self.lam * t + self.u0)
+        w = self.r0 + self.lam * t
+        quarters = jnp.where(self.finite, jnp.round(w / jnp.where(self.finite, self.quarter, 1)), 0)
+        r = w - quarters * jnp.where(self.finite, self.quarter, 0)
+        sn, cn, dn, am, j = jacobi_shifted(self.landen, self.kc, self.p0 + quarters, r)
         m = jnp.stack([self.a1 * cn, self.a2 * sn, self.a3 * dn], axis=-1)
-        psi = self.rate * t + self.coefficient * (self._phase(sn, cn, am) - self.phase0)
+        psi = self.rate * t + self.coefficient * (self._phase(sn, cn, am, j) - self.phase0)
         return m, psi
-
-
-def _steady(moments, q0, omega0, m0, t):
-    """Rotation at constant ω: ``(q0 ⊗ exp(ω t/2), ω)`` in value (t of shape ``(*batch, 1)``).
-
-    The derivatives are those of the first-order perturbed motion about it, exact at a sphere
-    for every t: ``m(t) ≈ m0 + t m0 × ω0`` (ṁ = m × ω is first order in the asymmetry) and
-    ``q(t) ≈ q0 ⊗ r_e(2T t/G) ⊗ p(m(t))`` with e = m0/G (ψ̇ = 2T/G up to second order).
-    """
-    G = safe_norm(m0)
-    moving = G > 0
-    G_safe = jnp.where(moving, G, 1)
-    exact_q = quaternion.multiply(q0, quaternion.from_rotvec(omega0 * t))
-    m_lin = m0 + t * cross(m0, omega0)
-    omega_lin = m_lin / moments
-    e = jnp.where(moving[..., None], m0 / G_safe[..., None], jnp.zeros_like(m0).at[..., 2].set(1))
-    rate = jnp.where(moving, jnp.sum(m0 * omega0, axis=-1) / G_safe, 0)
-    q_lin = quaternion.multiply(
-        quaternion.multiply(q0, _about(e, rate[..., None] * t)), _align(m_lin, e, safe_norm(m_lin))
-    )
-    q_lin = jnp.where(moving[..., None], q_lin, exact_q)
-    sg = jax.lax.stop_gradient
-    return q_lin + sg(exact_q - q_lin), omega_lin + sg(omega0 - omega_lin)
 
 
 def _check_times(t: ArrayLike) -> Array:
@@ -242,24 +245,42 @@ def principal_flow(moments: Array, q0: Array, omega0: Array):
     def to_principal(v):
         return _apply(S_transpose, v)
 
-    d1, _, _ = _deltas(moments_j, m0_j)
+    d1, _, d3 = _deltas(moments_j, m0_j)
+    # m an eigenvector of the inertia: along axis a, b or c, or in a plane of equal moments.
     steady = (
         (moments_j[..., 0] == moments_j[..., 2])
         | (moments_j[..., 1] == moments_j[..., 2])
         | (d1 == 0)
+        | (d3 == 0)
         | ((m0_j[..., 0] == 0) & (m0_j[..., 2] == 0))
     )
+    # Next to a principal axis the closed form's own derivatives lose digits (they pass through
+    # √Δ and amplitudes ~ the distance δ from the axis): there the derivatives are those of the
+    # steady rotation about the axis (error O(δ)), the value still the closed form's.
+    G_sq = jnp.sum(m0 * m0, axis=-1, keepdims=True)
+    nearest = jnp.argmax(m0 * m0, axis=-1, keepdims=True) == jnp.broadcast_to(
+        jnp.arange(3), m0.shape
+    )
+    off_axis = jnp.sum(jnp.where(nearest, 0, m0 * m0), axis=-1, keepdims=True)
+    near = (off_axis < NEAR_AXIS**2 * G_sq)[..., 0] & ~steady
+    sg = jax.lax.stop_gradient
     # Harmless stand-ins keep the elliptic branch finite (values and gradients) where unused.
     dummy_moments = jnp.broadcast_to(jnp.array([1.0, 2.0, 3.0], moments.dtype), moments.shape)
     dummy_m = jnp.broadcast_to(jnp.array([0.1, 0.1, 1.0], moments.dtype), moments.shape)
+    # Near an axis only the elliptic value is used: no derivative through it (it may overflow).
     elliptic = _Elliptic(
-        jnp.where(steady[..., None], dummy_moments, moments_j),
-        jnp.where(steady[..., None], dummy_m, m0_j),
+        jnp.where(
+            steady[..., None], dummy_moments, jnp.where(near[..., None], sg(moments_j), moments_j)
+        ),
+        jnp.where(steady[..., None], dummy_m, jnp.where(near[..., None], sg(m0_j), m0_j)),
     )
     axis = to_principal(
         jnp.stack([jnp.zeros_like(d1), jnp.zeros_like(d1), _sign(m0_j[..., 2])], axis=-1)
     )
     start = quaternion.multiply(q0, quaternion.conjugate(_align(m0, axis, safe_norm(m0))))
+    omega_axis = omega0 - sg(jnp.where(nearest, 0, omega0))
+    # ω = 0 where unused keeps the steady branch's derivatives (exp(A t)) finite there.
+    omega_steady = jnp.where(steady[..., None], omega0, jnp.where(near[..., None], omega_axis, 0))
 
     def at(t):
         t = jnp.broadcast_to(t, batch)
@@ -268,10 +289,15 @@ def principal_flow(moments: Array, q0: Array, omega0: Array):
         q = quaternion.multiply(
             quaternion.multiply(start, _about(axis, psi[..., None])), _align(m, axis, elliptic.G)
         )
-        q_steady, omega_steady = _steady(moments, q0, omega0, m0, t[..., None])
+        omega = m / moments
+        q_steady, omega_steady_t = steady_motion(moments, q0, omega_steady, t)
+        q_near = q_steady + sg(q - q_steady)
+        omega_near = omega_steady_t + sg(omega - omega_steady_t)
         return (
-            jnp.where(steady[..., None], q_steady, q),
-            jnp.where(steady[..., None], omega_steady, m / moments),
+            jnp.where(steady[..., None], q_steady, jnp.where(near[..., None], q_near, q)),
+            jnp.where(
+                steady[..., None], omega_steady_t, jnp.where(near[..., None], omega_near, omega)
+            ),
         )
 
     return at
