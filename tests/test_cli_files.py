@@ -65,13 +65,13 @@ def test_help_loads_no_jax():
         "import sys; from spinax.cli import main; main(['--help']); main(['simulate', '--help']);"
         "print([m for m in ('jax', 'diffrax', 'equinox', 'optax') if m in sys.modules]);"
         "import spinax; from spinax import RigidBody;"  # names and subpackages load on use
-        "print(spinax.fast.__name__, spinax.models.State.__name__, RigidBody.__name__)"
+        "print(spinax.solvers.__name__, spinax.models.State.__name__, RigidBody.__name__)"
     )
     env = {**os.environ, "PYTHONPATH": SRC}
     start = time.perf_counter()
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
     assert done.returncode == 0, done.stderr
-    assert done.stdout.splitlines()[-2:] == ["[]", "spinax.fast State RigidBody"]
+    assert done.stdout.splitlines()[-2:] == ["[]", "spinax.solvers State RigidBody"]
     assert "simulate SCENE" in done.stdout and "--vtk DIR" in done.stdout
     assert time.perf_counter() - start < 20  # the real figure, ~0.1 s, is in the README
 
@@ -283,7 +283,7 @@ def test_work_estimate_refuses_hours_and_shows_progress_for_long_runs(tmp_path):
     long, short, adaptive = work(**{"solver.dt": 1e-4}), work(**{"solver.dt": 0.01}), work()
     assert long.refusal() is None and long.long and long.steps == 200_000
     assert not short.long and short.steps == 2000
-    assert _work.progress_meter(short, quiet=False) is None  # short runs keep the fast path
+    assert _work.progress_meter(short, quiet=False) is None  # short runs go without a meter
     assert _work.progress_meter(long, quiet=True) is None
     for meter in (_work.progress_meter(long, False), _work.progress_meter(adaptive, False)):
         assert type(meter).__name__ == "DelayedTqdmProgressMeter"

@@ -83,8 +83,11 @@ def test_rotation_matrix_representation_and_reorthonormalisation():
     fixed = _run(state0, "matrix", spinax.Renormalise(dfx.Tsit5()), saveat=saveat)
     for sol in (plain, fixed):
         assert float(jnp.max(analysis.orientation_error(sol.ys, truth))) < 1e-9
-    raw_plain, raw_fixed = plain.evaluate(3.0), fixed.evaluate(3.0)
-    assert isinstance(raw_plain, MatrixState)  # dense output is the raw representation
+    assert isinstance(plain.evaluate(3.0), spinax.State)  # dense output is decoded ...
+    # ... from the raw representation's interpolation
+    raw_plain = plain.interpolation.interpolation.evaluate(3.0)
+    raw_fixed = fixed.interpolation.interpolation.evaluate(3.0)
+    assert isinstance(raw_plain, MatrixState)
     drift = float(spinax.matrix.orthonormality_error(raw_plain.R))
     assert drift > 1e-12  # the nine entries drift off SO(3) ...
     assert (

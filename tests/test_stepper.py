@@ -301,11 +301,11 @@ def test_bad_dt_is_a_value_error(dt):
         spinax.Stepper(solvers.NoSquish(), heavy_top(), dt)
 
 
-def test_traced_bad_dt_raises_at_run_time():
+def test_traced_bad_dt_is_nan():
+    # the error policy under transformations: the bad value becomes NaN (README)
     run = jax.jit(lambda dt: spinax.Stepper(solvers.NoSquish(), heavy_top(), dt).dt)
     assert float(run(0.1)) == 0.1
-    with pytest.raises(Exception, match=r"Stepper\.dt"):
-        jax.block_until_ready(run(0.0))
+    assert bool(jnp.isnan(run(0.0)))
 
 
 def test_non_scalar_dt_is_a_value_error():

@@ -100,7 +100,7 @@ class Stepper(eqx.Module):
         """Raises:
         ValueError: if ``solver`` is not a diffrax solver or needs a split term (IMEX), if
             ``body`` is not a ``spinax.RigidBody``, or if ``dt`` is not a finite non-zero
-            scalar (checked when concrete; a traced ``dt`` goes through ``eqx.error_if``).
+            scalar (checked when concrete; a bad traced ``dt`` becomes NaN).
         """
         if not isinstance(solver, dfx.AbstractSolver):
             raise ValueError(f"Stepper: solver must be a diffrax solver; got {type(solver)}")

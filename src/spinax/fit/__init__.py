@@ -38,6 +38,8 @@ __all__ = [
     "PositiveMoments",
     "Simulation",
     "chordal_distance_squared",
+    "default_controller",
+    "default_threshold",
     "fit",
     "geodesic_angle_squared",
     "identifiability",

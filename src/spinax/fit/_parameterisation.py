@@ -28,6 +28,7 @@ from ..models import (
     AbstractInertia,
     InertiaTensor,
     PrincipalMoments,
+    TensorInertiaComponents,
 )
 
 
@@ -250,6 +251,9 @@ class PhysicalTensor(AbstractInertiaParameterisation):
         det = jnp.sum(c1 * a1, axis=-1)
         adj_L = jnp.stack([jnp.sum(a * L, axis=-1) for a in (a1, a2, a3)], axis=-1)
         return adj_L / det[..., None]
+
+    def components(self) -> TensorInertiaComponents:
+        return TensorInertiaComponents(self.tensor())
 
     def diagonal(self) -> Float[Array, "*batch 3"]:
         raise ValueError(
