@@ -42,11 +42,10 @@ def free_rotor(
     # every loop that needs them, so each of the seven outputs would recompute all five
     # (sin, cos) pairs. It does not copy divisions: dividing by a one known only at run time
     # keeps each pair computed once (2x on the throughput scene, docs/benchmarks.md).
-    safe = jnp.where(h == 0, 1, h)
-    one = safe / safe
     for _ in range(substeps):
         for k, fraction in _SEQUENCE:
             zeta = (h * (fraction / (2 * substeps))) * momentum[k] * inverse[k]
+            one = 1 + 0 * zeta  # not folded (0 · NaN is NaN), so the division stays
             sin, cos = (x / one for x in sincos(zeta))
             q = tuple(cos * a + sin * b for a, b in zip(q, _times_axis(q, k), strict=True))
             sin_2, cos_2 = 2 * sin * cos, cos * cos - sin * sin
