@@ -293,7 +293,16 @@ def test_one_nan_body_leaves_the_others_bitwise_alone(case):
         np.testing.assert_array_equal(bad.omega[k], clean.omega[k])
 
 
-@pytest.mark.parametrize("case", CASES, ids=IDS)
+# Reverse mode compiles a program per solver (up to 30 s on 2 cores); the default tier takes
+# one solver of each family, the rest run with -m slow.
+GRADIENT_DEFAULT = {"LieEuler", "RKMK4", "NoSquish", "Renormalise(RK4)", "DirectEuler", "Spiral"}
+GRADIENT_CASES = [
+    case if case[0] in GRADIENT_DEFAULT else pytest.param(case, marks=pytest.mark.slow)
+    for case in CASES
+]
+
+
+@pytest.mark.parametrize("case", GRADIENT_CASES, ids=IDS)
 def test_gradients_finite_from_the_identity_at_rest_with_equal_moments(case):
     solver = case[1]()
 
