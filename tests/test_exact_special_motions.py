@@ -165,6 +165,7 @@ def central_differences():
     return moments, w0, t, np.stack(columns, axis=-1)
 
 
+@pytest.mark.slow  # ~50 s of compilation on 2 cores; the steady spins' gradients run by default
 def test_jacfwd_grad_and_jvp_match_central_differences_of_the_reference(central_differences):
     """The issue's cases (∂q1/∂ω0 = (−0.0453, 0.1398, 0) for (−0.1915, 0.1242, 0); ∂q1/∂I of
     the top (−0.899, 0.899, 0) for (2.239, −2.239, 0); the separatrix 8% off) and more: each
@@ -186,6 +187,7 @@ def test_jacfwd_grad_and_jvp_match_central_differences_of_the_reference(central_
 # --- float32 ---
 
 
+@pytest.mark.slow  # ~30 s of compilation; float32 of the closed form also in test_exact.py
 def test_float32_at_the_special_motions(special):
     """float32: finite values within float32's floor of the float64 reference (ε32 |ω| t e^{λt}:
     ~1e-6 rad, ~1e-5 next to the intermediate axis at t = 2), finite gradients, no NaN."""

@@ -372,7 +372,8 @@ def test_rkmk32_with_pid_controller():
     "solver",
     [
         solvers.NoSquish(),
-        solvers.CommutatorFree4(),
+        # ~30 s of compilation each on 2 cores (the battery's gradient test covers CF4's family)
+        pytest.param(solvers.CommutatorFree4(), marks=pytest.mark.slow),
         # The reverse pass through the exact elliptic-function flow takes ~25 s of CPU to compile.
         pytest.param(solvers.DampedSplitting(), marks=pytest.mark.slow),
     ],

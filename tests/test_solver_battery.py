@@ -295,7 +295,7 @@ def test_one_nan_body_leaves_the_others_bitwise_alone(case):
 
 # Reverse mode compiles a program per solver (up to 30 s on 2 cores); the default tier takes
 # one solver of each family, the rest run with -m slow.
-GRADIENT_DEFAULT = {"LieEuler", "RKMK4", "NoSquish", "Renormalise(RK4)", "DirectEuler", "Spiral"}
+GRADIENT_DEFAULT = {"LieEuler", "NoSquish", "Renormalise(RK4)", "DirectEuler", "Spiral"}
 GRADIENT_CASES = [
     case if case[0] in GRADIENT_DEFAULT else pytest.param(case, marks=pytest.mark.slow)
     for case in CASES

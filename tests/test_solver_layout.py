@@ -81,7 +81,10 @@ def test_fixed_steps_pick_max_steps_from_the_step_count():
     assert int(sol.stats["num_steps"]) == 10_000
 
 
-@pytest.mark.parametrize("solver", [solvers.NoSquish(), solvers.Renormalise(solvers.RK4())])
+@pytest.mark.parametrize(
+    "solver",
+    [solvers.NoSquish(), pytest.param(solvers.Renormalise(solvers.RK4()), marks=pytest.mark.slow)],
+)
 def test_gradient_along_q_itself_matches_central_differences(solver):
     """Off |q| = 1 too (the radial direction): one implementation, one derivative (issue 14,
     item 8: a second implementation of NoSquish once computed a different radial gradient)."""
