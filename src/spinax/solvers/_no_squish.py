@@ -1,7 +1,6 @@
 """NO_SQUISH: the symplectic splitting of Miller et al. (2002), the MD standard."""
 
 import equinox as eqx
-import jax.numpy as jnp
 from jaxtyping import Array, Float
 
 from .._components import Quat, Vec, conjugate, multiply, rotate, sincos, unstack
