@@ -49,7 +49,7 @@ plugins:
             members_order: source
             heading_level: 2
             show_source: false
-            show_root_heading: false
+            show_root_heading: true
             show_root_toc_entry: false
             show_submodules: false
             separate_signature: true
@@ -70,6 +70,7 @@ nav:
       - The tennis racket: notebooks/tennis_racket.ipynb
       - Work and precision: notebooks/work_precision.ipynb
       - Identifying inertia: notebooks/identify_inertia.ipynb
+      - Rotation inside your own loop: notebooks/dem_loop.ipynb
   - Benchmarks:
       - Speed and accuracy: benchmarks.md
       - The del Valle et al. cylinder: del_valle.md

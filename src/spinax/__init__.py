@@ -63,6 +63,20 @@ _NAMES = {
 __all__ = ["__version__", *_SUBMODULES, *_NAMES]
 
 if TYPE_CHECKING:  # the same names, for static tools (type checkers, the API docs)
+    from . import analysis as analysis
+    from . import bench as bench
+    from . import dynamics as dynamics
+    from . import euler as euler
+    from . import exact as exact
+    from . import fit as fit
+    from . import io as io
+    from . import matrix as matrix
+    from . import models as models
+    from . import plot as plot
+    from . import quaternion as quaternion
+    from . import scenes as scenes
+    from . import solvers as solvers
+    from . import special as special
     from ._integrate import integrate as integrate
     from ._integrate import valid_bodies as valid_bodies
     from ._rotation import Rotation as Rotation
