@@ -1,8 +1,9 @@
 """Work-precision: final error against cost for every scene and method.
 
 Error at t1: the geodesic angle of q (``spinax.analysis.orientation_error``) and the relative ω
-error, the worst body. Cost: wall time per body-step (steady, compile excluded; adaptive runs
-count their steps) and torque evaluations per body. Fixed steps over a range of dt; adaptive
+error, the worst body. Cost: wall time per body for the whole run (steady, compile excluded)
+and torque evaluations per body, so that every method's line runs from cheap and coarse to
+costly and accurate. Fixed steps over a range of dt; adaptive
 diffrax pairs over a range of tolerances. Each scene is timed as a batch of identical copies
 (``COPIES`` bodies in all, so that the time measures arithmetic, not per-call dispatch); the
 copies share one error.
@@ -28,7 +29,7 @@ HEADER = (
     "steps",
     "angle error",
     "ω error",
-    "µs / body-step",
+    "µs / body",
     "torques / body",
 )
 
@@ -78,7 +79,7 @@ def scene_rows(name: str, quick: bool) -> list[tuple]:
         angle = float(jnp.max(orientation_error(ys.q, reference.q)))
         omega = float(jnp.max(relative_omega_error(ys.omega, reference.omega)))
 
-        cost = timing.run / (bodies * max(steps, 1)) * 1e6
+        cost = timing.run / bodies * 1e6
         rows.append((label, knob, steps, angle, omega, cost, steps * per_step, mode))
 
     for label, solver in progress(list(fixed_step(quick).items()), name):
@@ -98,7 +99,7 @@ def scene_rows(name: str, quick: bool) -> list[tuple]:
 
 
 def chart(name: str, rows: list[tuple], out: Path) -> Path | None:
-    """Four panels: angle and ω error against time per body-step and torque evaluations."""
+    """Four panels: angle and ω error against wall time per body and torque evaluations."""
     plt = pyplot()
     if plt is None:
         return None
@@ -123,7 +124,7 @@ def chart(name: str, rows: list[tuple], out: Path) -> Path | None:
                 axes[i, j].loglog(xs, ys, **style, label=method if i == j == 0 else None)
     for i, label in enumerate(("q: geodesic angle (rad)", "ω: relative error")):
         axes[i, 0].set_ylabel(label)
-    for j, label in enumerate(("wall time per body-step (µs)", "torque evaluations per body")):
+    for j, label in enumerate(("wall time per body (µs)", "torque evaluations per body")):
         axes[1, j].set_xlabel(label)
     for ax in axes.flat:
         ax.grid(True, which="major", alpha=0.3)
