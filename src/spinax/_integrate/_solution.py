@@ -5,7 +5,7 @@ import jax.numpy as jnp
 
 
 def direct_solution(t0, t1, ts, ys, method: str, num_steps: int, interpolation=None):
-    """A successful ``diffrax.Solution`` of the exact or the fast path.
+    """A successful ``diffrax.Solution`` of the exact path.
 
     ``sol.stats`` has ``method`` (a string) and the step counts (all steps accepted); there is no
     solver or controller state to report.
