@@ -75,7 +75,7 @@ def damped_motion(
 
     Every component of ``L^B = I ω`` decays like ``e^{−γt}``, so the motion is the free motion
     at the reparametrised time ``s(t) = (1 − e^{−γt})/γ`` with ω scaled:
-    ``q(t) = q_free(s(t))``, ``ω(t) = e^{−γt} ω_free(s(t))`` (integrators.md §7.5;
+    ``q(t) = q_free(s(t))``, ``ω(t) = e^{−γt} ω_free(s(t))`` (docs/derivations.md §1;
     substitute into ``I ω̇ = I ω × ω − γ I ω``). ``s = t·(1 − e^{−γt})/(γt)`` through ``expm1``
     with a series near γt = 0, so γ → 0 gives the free motion, gradients included.
 
