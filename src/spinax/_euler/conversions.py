@@ -95,15 +95,8 @@ def from_quaternion(q: Float[ArrayLike, "*batch 4"], seq: str) -> Float[Array, "
         # Rotating the frame by π/2 about axis j makes the Tait-Bryan sequence a proper one.
         a, b, c, d = w - vj, vi + vk, vj + w, vk - vi
 
-    # θ2 = 2 atan2(|(c, d)|, |(a, b)|); safe norms keep the gradient finite at the poles.
-    middle = 2 * jnp.arctan2(safe_norm(jnp.stack([c, d], -1)), safe_norm(jnp.stack([a, b], -1)))
-    band = _LOCK_ULPS * jnp.finfo(middle.dtype).eps
-    at_zero, at_pi = middle <= band, middle >= jnp.pi - band
+    middle, half_sum, half_diff, at_zero, at_pi = half_angles(a, b, c, d)
     locked = at_zero | at_pi
-    # (a, b) vanishes at θ2 = π and (c, d) at θ2 = 0, where that half angle is not used: feed
-    # atan2 a harmless (0, 1) there so its gradient stays finite (the double where).
-    half_sum = jnp.arctan2(jnp.where(at_pi, 0, b), jnp.where(at_pi, 1, a))
-    half_diff = jnp.arctan2(jnp.where(at_zero, 0, d), jnp.where(at_zero, 1, c))
     third_sign = 1 if sequence.proper else sign
     angle_i = half_sum - half_diff
     angle_k = third_sign * (half_sum + half_diff)
@@ -147,3 +140,20 @@ def _wrap(angle: Float[Array, "*batch"]) -> Float[Array, "*batch"]:
     return jnp.where(
         angle > jnp.pi, angle - two_pi, jnp.where(angle <= -jnp.pi, angle + two_pi, angle)
     )
+
+
+def half_angles(a, b, c, d):
+    """Bernardes & Viollet's middle angle and half sums from the rotated (a, b, c, d):
+    ``θ2 = 2 atan2(|(c, d)|, |(a, b)|)``, ``atan2(b, a)``, ``atan2(d, c)``, and where ``θ2`` is
+    within the lock band of 0 or π.
+
+    Safe norms keep the gradient finite at the poles; ``(a, b)`` vanishes at ``θ2 = π`` and
+    ``(c, d)`` at ``θ2 = 0``, where that half angle is not used, so atan2 gets a harmless
+    ``(0, 1)`` there (the double where).
+    """
+    middle = 2 * jnp.arctan2(safe_norm(jnp.stack([c, d], -1)), safe_norm(jnp.stack([a, b], -1)))
+    band = _LOCK_ULPS * jnp.finfo(middle.dtype).eps
+    at_zero, at_pi = middle <= band, middle >= jnp.pi - band
+    half_sum = jnp.arctan2(jnp.where(at_pi, 0, b), jnp.where(at_pi, 1, a))
+    half_diff = jnp.arctan2(jnp.where(at_zero, 0, d), jnp.where(at_zero, 1, c))
+    return middle, half_sum, half_diff, at_zero, at_pi

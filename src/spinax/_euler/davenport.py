@@ -19,9 +19,9 @@ import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
 from .. import quaternion as _quaternion
-from .._math import cross, safe_norm, unit_and_norm
+from .._math import cross, unit_and_norm
 from .._shapes import as_inexact, broadcast_batch, check_last_axis, reject
-from .conversions import _LOCK_ULPS, _wrap
+from .conversions import _wrap, half_angles
 
 # Consecutive axes count as perpendicular when |n_i · n_{i+1}| <= this (scipy's tolerance).
 _ORTHOGONALITY_TOL = 1e-7
@@ -131,13 +131,8 @@ def _to_davenport(q: Array, axes: Array, extrinsic: bool) -> tuple[Array, Array,
     turned = _quaternion.multiply(_quaternion.from_rotvec(lam[..., None] * n2), unit)
     a, vec = turned[..., 0], turned[..., 1:]
     b, c, d = _dot(vec, n1), _dot(vec, n2), _dot(vec, n12)
-    middle = 2 * jnp.atan2(safe_norm(jnp.stack([c, d], -1)), safe_norm(jnp.stack([a, b], -1)))
-    band = _LOCK_ULPS * jnp.finfo(middle.dtype).eps
-    at_zero, at_pi = middle <= band, middle >= jnp.pi - band
+    middle, half_sum, half_diff, at_zero, at_pi = half_angles(a, b, c, d)
     locked = at_zero | at_pi
-    # The double where: atan2's gradient at (0, 0) is NaN, and that half angle is unused there.
-    half_sum = jnp.atan2(jnp.where(at_pi, 0, b), jnp.where(at_pi, 1, a))
-    half_diff = jnp.atan2(jnp.where(at_zero, 0, d), jnp.where(at_zero, 1, c))
     first = jnp.where(
         locked,
         jnp.where(at_zero, 2 * half_sum, (-2 if extrinsic else 2) * half_diff),
