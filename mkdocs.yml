@@ -5,6 +5,7 @@ docs_dir: docs
 strict: true
 exclude_docs: |
   /api_pages.py
+  /readme_pages.py
 
 theme:
   name: material
@@ -27,6 +28,7 @@ markdown_extensions:
 
 hooks:
   - docs/api_pages.py  # writes the API pages named in the nav below
+  - docs/readme_pages.py  # writes solvers.md from three README sections
 
 plugins:
   - search
