@@ -100,61 +100,65 @@ def integrate(
     if not isinstance(state0, State):
         raise ValueError(f"state0 must be a spinax.State; got {type(state0)}")
     rep = parse_representation(representation)
-    dtype = state0.omega.dtype
-    times = (t0, t1, dt0)  # as given: a fixed step's count needs them concrete
-    t0 = jnp.asarray(t0, dtype=dtype)
-    t1 = jnp.asarray(t1, dtype=dtype)
-    if t0.ndim or t1.ndim:
-        raise ValueError(f"t0 and t1 must be scalars; got shapes {t0.shape} and {t1.shape}")
-    if dt0 is not None:
-        dt0 = jnp.asarray(dt0, dtype=dtype)
-    state0 = checked_inputs(body, state0, t0, t1, dt0)
+    times = _as_times(t0, t1, dt0, state0.omega.dtype)
+    state0 = checked_inputs(body, state0, *times)
     if max_steps == "auto":
-        max_steps = _fixed_step_count(*times, stepsize_controller)
-
-    method = None
-    if solver is None and isinstance(rep, QuaternionRepresentation):
-        method = exact_method(body, saveat)
+        max_steps = _fixed_step_count(t0, t1, dt0, stepsize_controller)
+    method = exact_method(body, saveat) if _may_be_exact(solver, rep) else None
     if method is not None:
-        return _exact(body, state0, t0, t1, saveat, args, method)
-
-    if solver is None:
-        solver = (
-            Renormalise(dfx.Tsit5()) if isinstance(rep, QuaternionRepresentation) else dfx.Tsit5()
-        )
-    if stepsize_controller is None:
-        if dt0 is None:
-            tol = 1e-8 if dtype == jnp.float64 else 1e-5
-            stepsize_controller = dfx.PIDController(rtol=tol, atol=tol)
-        else:
-            stepsize_controller = dfx.ConstantStepSize()
-    stepsize_controller = per_body_control(stepsize_controller, len(state0.batch_shape))
+        return _exact(body, state0, *times[:2], saveat, args, method)
+    solver = _default_solver(rep) if solver is None else solver
+    controller = per_body_control(
+        _default_controller(stepsize_controller, times[2], state0.omega.dtype),
+        len(state0.batch_shape),
+    )
     # diffrax's in-graph error check (``eqx.error_if``) routes the outputs through a host
     # callback on one device, which gathers a batch sharded over several devices: for such
     # concrete inputs, solve with throw=False and raise from the concrete result instead.
-    sharded = any(
-        isinstance(x, jax.Array) and not isinstance(x, jax.core.Tracer) and len(x.devices()) > 1
-        for x in jtu.tree_leaves((body, state0))
-    )
-    sol = _step(
-        body,
-        state0,
-        t0,
-        t1,
-        dt0,
-        solver,
-        saveat,
-        stepsize_controller,
-        adjoint,
-        max_steps,
-        progress_meter,
-        rep,
-        args,
-        throw and not sharded,
-    )
-    if throw and sharded and not bool(sol.result == dfx.RESULTS.successful):
+    throw_in_graph = throw and not _sharded((body, state0))
+    run = (solver, saveat, controller, adjoint, max_steps, progress_meter, rep, args)
+    sol = _step(body, state0, *times, *run, throw_in_graph)
+    if throw and not throw_in_graph and not bool(sol.result == dfx.RESULTS.successful):
         raise RuntimeError(f"spinax.integrate: {dfx.RESULTS[sol.result]}")
     return sol
+
+
+def _as_times(t0, t1, dt0, dtype) -> tuple:
+    """``(t0, t1, dt0)`` as arrays of the state's dtype (``dt0`` may stay None)."""
+    t0, t1 = jnp.asarray(t0, dtype=dtype), jnp.asarray(t1, dtype=dtype)
+    if t0.ndim or t1.ndim:
+        raise ValueError(f"t0 and t1 must be scalars; got shapes {t0.shape} and {t1.shape}")
+    return t0, t1, None if dt0 is None else jnp.asarray(dt0, dtype=dtype)
+
+
+def _may_be_exact(solver, rep) -> bool:
+    """No solver was asked for and the state is a quaternion: look for a closed form."""
+    return solver is None and isinstance(rep, QuaternionRepresentation)
+
+
+def _default_solver(rep: AbstractRepresentation) -> dfx.AbstractSolver:
+    """``Renormalise(Tsit5())`` for quaternions, ``Tsit5()`` for the other representations."""
+    quaternion = isinstance(rep, QuaternionRepresentation)
+    return Renormalise(dfx.Tsit5()) if quaternion else dfx.Tsit5()
+
+
+def _default_controller(controller, dt0, dtype) -> dfx.AbstractStepSizeController:
+    """``controller`` if given; else fixed steps for a given ``dt0``, or a PID controller at
+    rtol = atol = 1e-8 (1e-5 in float32)."""
+    if controller is not None:
+        return controller
+    if dt0 is not None:
+        return dfx.ConstantStepSize()
+    tol = 1e-8 if dtype == jnp.float64 else 1e-5
+    return dfx.PIDController(rtol=tol, atol=tol)
+
+
+def _sharded(tree) -> bool:
+    """Whether a concrete array of ``tree`` lives on more than one device."""
+    return any(
+        isinstance(x, jax.Array) and not isinstance(x, jax.core.Tracer) and len(x.devices()) > 1
+        for x in jtu.tree_leaves(tree)
+    )
 
 
 @eqx.filter_jit
