@@ -17,9 +17,10 @@ import numpy as np
 import pytest
 
 import spinax
+from spinax._tolerance import UNIT_TOLERANCE
 from spinax.cli import main
 from spinax.cli._builtin import BUILTIN, EXAMPLE_TOML
-from spinax.cli._scene import parse_scene
+from spinax.cli._scene import SceneError, parse_scene
 from spinax.io import load_trajectory
 
 # Steady spins about principal axes: q(t) = (cos(wt/2), sin(wt/2) e_k), ω constant.
@@ -296,3 +297,20 @@ def test_scene_paths_are_relative_to_the_working_directory(tmp_path, monkeypatch
     assert main(["simulate", str(scene)]) == 0
     assert "wrote rel.csv" in capsys.readouterr().out
     assert load_trajectory(tmp_path / "rel.csv")["q"].shape == (201, 3, 4)
+
+
+@pytest.mark.parametrize("off", [0.5, 2.0])
+def test_scene_files_and_integrate_share_one_unit_tolerance(off):
+    """A scene's q and integrate's state0 are held to the same ``||q| − 1|``: just inside the
+    tolerance both accept, just outside both refuse."""
+    q = [1.0 + off * UNIT_TOLERANCE, 0.0, 0.0, 0.0]
+    try:
+        parse_scene(_scene_dict(**{"initial.q": q}))
+        scene_accepts = True
+    except SceneError as error:
+        scene_accepts = False
+        assert "unit quaternions" in str(error)
+    body = spinax.RigidBody(spinax.models.PrincipalMoments(np.array([1.0, 2.0, 3.0])))
+    state = spinax.State(np.array([q]), np.array([[0.1, 0.2, 0.3]]))
+    integrate_accepts = bool(spinax.valid_bodies(body, state)[0])
+    assert scene_accepts == integrate_accepts == (off < 1)

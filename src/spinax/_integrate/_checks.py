@@ -21,12 +21,8 @@ import numpy as np
 from jaxtyping import Array, ArrayLike, Bool, Real
 
 from .._shapes import check_float_dtype, reject
+from .._tolerance import UNIT_TOLERANCE
 from ..models import RigidBody, State
-
-# ||q| − 1| allowed in an initial state: float32 data (a few 1e-8) and files written with six
-# decimals (a few 1e-7) pass; a quaternion that is not meant to be unit does not. In float32,
-# 1e-5 is 84 ulp.
-UNIT_TOLERANCE = 1e-5
 
 
 def checked_inputs(

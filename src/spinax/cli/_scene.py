@@ -41,6 +41,8 @@ from typing import Any
 
 import numpy as np
 
+from .._tolerance import UNIT_TOLERANCE
+
 TORQUE_TYPES = ("none", "body", "global", "damping", "proportional_damping", "gravity")
 _INERTIA_KINDS = ("moments", "tensor", "sphere", "transverse")
 _RANKS = {"moments": 1, "tensor": 2, "value": 1, "offset": 1, "g": 1}  # axes per body
@@ -264,8 +266,11 @@ def _initial(table: dict, inertia: dict, torque: dict) -> tuple[np.ndarray, np.n
     omega = _array(table["omega"], "initial.omega", (3,))
     q = _array(table.get("q", [1.0, 0.0, 0.0, 0.0]), "initial.q", (4,))
     norm = np.linalg.norm(q, axis=-1)
-    if not np.all(np.abs(norm - 1) < 1e-6):
-        raise SceneError("initial.q", f"must be unit quaternions (scalar first); norms {norm}")
+    if not np.all(np.abs(norm - 1) <= UNIT_TOLERANCE):
+        raise SceneError(
+            "initial.q",
+            f"must be unit quaternions (scalar first) to {UNIT_TOLERANCE}; norms {norm}",
+        )
     parameters = {**inertia, **{k: v for k, v in torque.items() if k != "type"}}
     leading = [(omega, 1), (q, 1)] + [(v, _RANKS.get(k, 0)) for k, v in parameters.items()]
     sizes = {x.shape[0] for x, rank in leading if x.ndim > rank}
