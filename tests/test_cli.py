@@ -314,3 +314,16 @@ def test_scene_files_and_integrate_share_one_unit_tolerance(off):
     state = spinax.State(np.array([q]), np.array([[0.1, 0.2, 0.3]]))
     integrate_accepts = bool(spinax.valid_bodies(body, state)[0])
     assert scene_accepts == integrate_accepts == (off < 1)
+
+
+def test_help_answers_without_importing_jax():
+    """``--help`` of the command and of every subcommand answers before JAX is imported."""
+    script = (
+        "import sys\nfrom spinax.cli import main\n"
+        "for argv in ([], ['demo', '--help'], ['simulate', '--help'], ['fit', '--help'],"
+        " ['bench', '--help']):\n"
+        "    assert main(argv) == 0, argv\n"
+        "    assert 'jax' not in sys.modules, argv\n"
+    )
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr

@@ -141,6 +141,13 @@ def _delegate(command: str, argv: list[str]) -> int:
     import importlib
 
     module_name, function = _DELEGATED[command]
+    if command == "fit":  # answer --help and usage errors before JAX is imported
+        from ._fit_args import parser
+
+        try:
+            parser().parse_args(argv)
+        except SystemExit as exit_:
+            return int(exit_.code or 0)
     try:
         module = importlib.import_module(module_name)
     except ImportError as error:

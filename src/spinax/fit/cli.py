@@ -9,7 +9,6 @@ line on stderr naming the file and the problem, exit status 1; while it compiles
 (no progress bar) it prints a line every 15 s.
 """
 
-import argparse
 import contextlib
 import sys
 import threading
@@ -20,6 +19,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import quaternion
+from ..cli._fit_args import MODEL_NAMES, parser
 from ..models import BodyTorque, NoTorque
 from ._data import Observations
 from ._fit import fit
@@ -28,53 +28,7 @@ from ._model import Model, predict
 from ._parameterisation import PhysicalMoments, PhysicalTensor, PositiveMoments
 
 MODELS = {"principal": PositiveMoments, "physical": PhysicalMoments, "tensor": PhysicalTensor}
-
-
-def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="spinax fit",
-        description="Fit an inertia model (and optionally a constant body torque) to a "
-        "trajectory file (CSV or NPZ: t, q0..q3 scalar first, optionally omega body frame).",
-    )
-    parser.add_argument("file", help="trajectory file (.csv or .npz)")
-    parser.add_argument(
-        "--model",
-        choices=sorted(MODELS),
-        default="principal",
-        help="principal: positive principal moments; physical: moments obeying the triangle "
-        "inequalities; tensor: full physically valid body-frame tensor (default principal)",
-    )
-    parser.add_argument(
-        "--torque",
-        choices=["none", "body"],
-        default="none",
-        help="body: also fit a constant body-frame torque (default none: torque-free)",
-    )
-    parser.add_argument(
-        "--guess",
-        default="1,1,1",
-        help="initial principal moments I1,I2,I3 (default 1,1,1); with no torque acting, "
-        "their trace fixes the unidentifiable scale",
-    )
-    parser.add_argument(
-        "--noise",
-        type=float,
-        default=None,
-        metavar="DEG",
-        help="orientation noise, degrees per axis, for the standard errors (default: "
-        "estimated from the residuals)",
-    )
-    parser.add_argument(
-        "--omega-noise",
-        type=float,
-        default=None,
-        metavar="RAD_PER_S",
-        help="noise of measured omega; when given (with --noise) omega enters the loss",
-    )
-    parser.add_argument("--steps", type=int, default=100, help="Adam steps before the polish")
-    parser.add_argument("--plot", metavar="PNG", help="write observed vs fitted orientations")
-    parser.add_argument("--quiet", action="store_true", help="no progress bar or messages")
-    return parser
+assert tuple(sorted(MODELS)) == MODEL_NAMES
 
 
 def _bodies_first(raw: dict) -> dict:
@@ -172,7 +126,7 @@ def _plot(path: str, data: Observations, fitted: Model) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Run ``spinax fit``; returns the exit status (0 success, 1 bad input or missing plotter)."""
-    args = _parser().parse_args(argv)
+    args = parser().parse_args(argv)
     if args.plot is not None:
         try:
             import matplotlib  # noqa: F401

@@ -1,0 +1,54 @@
+"""The options of ``spinax fit``, apart from the fit itself so that ``spinax fit --help`` and
+usage errors answer without importing JAX."""
+
+import argparse
+
+MODEL_NAMES = ("physical", "principal", "tensor")  # spinax.fit.cli.MODELS, sorted
+
+
+def parser() -> argparse.ArgumentParser:
+    """The options of ``spinax fit``."""
+    parser = argparse.ArgumentParser(
+        prog="spinax fit",
+        description="Fit an inertia model (and optionally a constant body torque) to a "
+        "trajectory file (CSV or NPZ: t, q0..q3 scalar first, optionally omega body frame).",
+    )
+    parser.add_argument("file", help="trajectory file (.csv or .npz)")
+    parser.add_argument(
+        "--model",
+        choices=MODEL_NAMES,
+        default="principal",
+        help="principal: positive principal moments; physical: moments obeying the triangle "
+        "inequalities; tensor: full physically valid body-frame tensor (default principal)",
+    )
+    parser.add_argument(
+        "--torque",
+        choices=["none", "body"],
+        default="none",
+        help="body: also fit a constant body-frame torque (default none: torque-free)",
+    )
+    parser.add_argument(
+        "--guess",
+        default="1,1,1",
+        help="initial principal moments I1,I2,I3 (default 1,1,1); with no torque acting, "
+        "their trace fixes the unidentifiable scale",
+    )
+    parser.add_argument(
+        "--noise",
+        type=float,
+        default=None,
+        metavar="DEG",
+        help="orientation noise, degrees per axis, for the standard errors (default: "
+        "estimated from the residuals)",
+    )
+    parser.add_argument(
+        "--omega-noise",
+        type=float,
+        default=None,
+        metavar="RAD_PER_S",
+        help="noise of measured omega; when given (with --noise) omega enters the loss",
+    )
+    parser.add_argument("--steps", type=int, default=100, help="Adam steps before the polish")
+    parser.add_argument("--plot", metavar="PNG", help="write observed vs fitted orientations")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar or messages")
+    return parser
