@@ -52,8 +52,9 @@ def test_throughput_tiny(tmp_path, monkeypatch):
     text = path.read_text()
     rows = _table(text, "## Solvers")
     assert rows[0] == ["solver", "how", "N", "particle-steps/s", "/ plain diffrax RK4"]
+    measured = solvers | {_throughput.PER_BODY}  # RK4 also with I and torque per body
     assert {(r[0], r[1]) for r in rows[1:]} == {
-        (name, how) for name in solvers for how in ("spinax.integrate", "inside the caller's jit")
+        (name, how) for name in measured for how in ("spinax.integrate", "inside the caller's jit")
     }
     assert all(float(r[3]) > 0 and float(r[4]) > 0 for r in rows[1:])
     peer_rows = _table(text, "## Peers")[1:]

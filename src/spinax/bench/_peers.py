@@ -12,24 +12,26 @@ import numpy as np
 MOMENTS = (1.0, 2.0, 3.0)
 
 
-def _rhs7(y, moments, xp, torque=(0.0, 0.0, 0.0)):
-    """``(q̇, ω̇)`` on a ``(..., 7)`` state (any array module ``xp``) under a constant body
-    torque (default none)."""
-    q0, q1, q2, q3, w1, w2, w3 = (y[..., i] for i in range(7))
+def _rhs(y, moments, torque=(0.0, 0.0, 0.0)) -> tuple:
+    """``(q̇, ω̇)`` as seven components from the seven components ``y = (q0..q3, ω1..ω3)``
+    (arrays of any module) under a constant body torque (default none)."""
+    q0, q1, q2, q3, w1, w2, w3 = y
     i1, i2, i3 = moments
     t1, t2, t3 = torque
-    return xp.stack(
-        [
-            0.5 * (-q1 * w1 - q2 * w2 - q3 * w3),
-            0.5 * (q0 * w1 + q2 * w3 - q3 * w2),
-            0.5 * (q0 * w2 + q3 * w1 - q1 * w3),
-            0.5 * (q0 * w3 + q1 * w2 - q2 * w1),
-            ((i2 - i3) * w2 * w3 + t1) / i1,
-            ((i3 - i1) * w3 * w1 + t2) / i2,
-            ((i1 - i2) * w1 * w2 + t3) / i3,
-        ],
-        axis=-1,
+    return (
+        0.5 * (-q1 * w1 - q2 * w2 - q3 * w3),
+        0.5 * (q0 * w1 + q2 * w3 - q3 * w2),
+        0.5 * (q0 * w2 + q3 * w1 - q1 * w3),
+        0.5 * (q0 * w3 + q1 * w2 - q2 * w1),
+        ((i2 - i3) * w2 * w3 + t1) / i1,
+        ((i3 - i1) * w3 * w1 + t2) / i2,
+        ((i1 - i2) * w1 * w2 + t3) / i3,
     )
+
+
+def _rhs7(y, moments, xp, torque=(0.0, 0.0, 0.0)):
+    """``_rhs`` on a ``(..., 7)`` state of array module ``xp``."""
+    return xp.stack(_rhs(tuple(y[..., i] for i in range(7)), moments, torque), axis=-1)
 
 
 def make_numpy_rk4(q0, w0, dt, steps) -> Callable:
@@ -110,6 +112,34 @@ def make_diffrax_batched(q0, w0, dt, steps, torque=(0.0, 0.0, 0.0)) -> Callable:
 
     y0 = jnp.asarray(np.concatenate([q0, w0], axis=-1))
     run = jax.jit(lambda y: _diffrax_rk4(y, dt, steps, torque))
+    return lambda: run(y0)
+
+
+def make_jax_loop(q0, w0, dt, steps, torque=(0.0, 0.0, 0.0)) -> Callable:
+    """RK4 as a researcher would write it in plain JAX: ``lax.fori_loop`` over the steps, the
+    state as seven ``(N,)`` arrays, the moments and torque as compile-time constants, ``q``
+    renormalised each step; no diffrax, no spinax. The floor that XLA's code for this
+    arithmetic sets on this machine."""
+    import jax
+    import jax.numpy as jnp
+
+    y0 = tuple(jnp.asarray(x) for x in np.concatenate([q0, w0], axis=-1).T)
+    f = lambda y: _rhs(y, MOMENTS, torque)
+    shift = lambda y, k, c: tuple(a + c * b for a, b in zip(y, k, strict=True))
+
+    def step(_, y):
+        k1 = f(y)
+        k2 = f(shift(y, k1, dt / 2))
+        k3 = f(shift(y, k2, dt / 2))
+        k4 = f(shift(y, k3, dt))
+        y = tuple(
+            a + (dt / 6) * (b + 2 * c + 2 * d + e)
+            for a, b, c, d, e in zip(y, k1, k2, k3, k4, strict=True)
+        )
+        norm = jax.lax.rsqrt(y[0] ** 2 + y[1] ** 2 + y[2] ** 2 + y[3] ** 2)
+        return tuple(x * norm for x in y[:4]) + y[4:]
+
+    run = jax.jit(lambda y: jax.lax.fori_loop(0, steps, step, y))
     return lambda: run(y0)
 
 

@@ -4,13 +4,16 @@ Particle-steps/s = N × steps / steady wall time (median of 3 calls, compile exc
 reported apart), fixed step dt = 1e-3, float64 unless a row says otherwise.
 
 * **Solvers**: N bodies with I = (1, 2, 3) each, random q0, ω0 ∈ [−2π, 2π]³, under a constant
-  body torque T^B = (0.5, −0.2, 0.3); every fixed-step spinax solver through plain
+  body torque T^B = (0.5, −0.2, 0.3), I and T given once for all bodies (shape (3,), as the
+  baseline and the peers have them; one extra row gives them per body, shape (N, 3), the price
+  of reading them every step); every fixed-step spinax solver through plain
   `spinax.integrate`, and inside the caller's own `jax.jit` with no compiler options, as a
   ratio to one batched plain-diffrax RK4 `diffeqsolve` (diffrax's Butcher-tableau machinery on
   one (N, 7) array, same torque) measured in the same run.
-* **Peers**: the torque-free scene (`spinax.scenes.free_asymmetric`): renormalised RK4 and
+* **Peers**: the same bodies torque-free: renormalised RK4 and
   NO_SQUISH through `spinax.integrate` against the numba blocked loops (the hardware anchor),
-  numpy, `vmap` over `diffeqsolve`, jax-md and scipy.
+  RK4 hand-written in plain JAX (`lax.fori_loop` on seven arrays: what XLA makes of the
+  arithmetic alone), numpy, `vmap` over `diffeqsolve`, jax-md and scipy.
 """
 
 import platform
@@ -21,11 +24,12 @@ from pathlib import Path
 import diffrax as dfx
 import jax
 import jax.numpy as jnp
+import jax.tree_util as jtu
 import numpy as np
 
 from .. import scenes, solvers
 from .._integrate import integrate
-from ..models import BodyTorque, RigidBody, State
+from ..models import BodyTorque, PrincipalMoments, RigidBody, State
 from . import _peers, _stepper
 from ._report import markdown_table, write_text
 from ._timing import timed
@@ -39,6 +43,8 @@ RK4 = "spinax.integrate(Renormalise(RK4()))"
 NO_SQUISH = "spinax.integrate(NoSquish())"
 VMAP = "diffrax RK4 tableau, vmap over diffeqsolve"
 NUMPY = "numpy vectorised RK4"
+PER_BODY = "Renormalise(RK4), I and torque per body"
+JAX_LOOP = "plain JAX RK4, lax.fori_loop on 7 arrays"
 SCIPY = "scipy solve_ivp DOP853 1e-8, loop over bodies"
 NUMBA = "numba, blocked, fastmath, 2 threads"
 JAX_MD = "jax-md rigid-body NVE (velocity Verlet + NO_SQUISH)"
@@ -61,10 +67,16 @@ def fixed_step_solvers() -> dict[str, Callable[[], dfx.AbstractSolver]]:
     return out
 
 
-def _torqued_scene(n: int) -> tuple[RigidBody, State]:
-    scene = scenes.free_asymmetric(n)
-    torque = BodyTorque(jnp.broadcast_to(jnp.asarray(TORQUE), (n, 3)))
-    return RigidBody(scene.body.inertia, torque), scene.state0
+def _bodies(n: int, torque=TORQUE) -> tuple[RigidBody, RigidBody, State]:
+    """``(shared, per_body, state0)``: N bodies with I = (1, 2, 3) and a constant body torque,
+    the parameters given once (shape (3,), as the peers and the baseline have them) or once per
+    body (shape (N, 3)); the initial state of ``spinax.scenes.free_asymmetric(n)``."""
+    state0 = scenes.free_asymmetric(n).state0
+    shared = RigidBody(
+        PrincipalMoments(jnp.asarray(_peers.MOMENTS)), BodyTorque(jnp.asarray(torque))
+    )
+    per_body = jtu.tree_map(lambda x: jnp.broadcast_to(x, (n, 3)), shared)
+    return shared, per_body, state0
 
 
 def _report(rows: list, row: tuple) -> None:
@@ -84,7 +96,7 @@ def solver_rows(sizes=SOLVER_SIZES, steps: int = 200, names=None) -> list[tuple]
     ``integrate`` itself and inside a caller's ``jax.jit`` (no compiler options)."""
     rows = []
     for n in sizes:
-        body, state = _torqued_scene(n)
+        body, per_body, state = _bodies(n)
         q0, w0 = np.asarray(state.q), np.asarray(state.omega)
         baseline = _peers.make_diffrax_batched(q0, w0, DT, steps, TORQUE)
         wall, compile_s = _time(baseline)
@@ -92,6 +104,8 @@ def solver_rows(sizes=SOLVER_SIZES, steps: int = 200, names=None) -> list[tuple]
         for name, make in fixed_step_solvers().items():
             if names is None or name in names:
                 _solver_rows(rows, name, make(), body, state, steps)
+                if name == "Renormalise(RK4)":
+                    _solver_rows(rows, PER_BODY, make(), per_body, state, steps)
     return rows
 
 
@@ -134,8 +148,8 @@ def peer_rows(sizes=PEER_SIZES, budget: float = 2e6, peers=None) -> list[tuple]:
 
 def _peer_runs(n: int, steps: int, wanted) -> dict:
     """``{(implementation, method): run}`` on ``n`` free bodies over ``steps`` steps."""
-    scene = scenes.free_asymmetric(n)
-    body, state = scene.body, scene.state0
+    body, _, state = _bodies(n, torque=(0.0, 0.0, 0.0))
+    body = RigidBody(body.inertia)
     q0, w0 = np.asarray(state.q), np.asarray(state.omega)
 
     def spinax_run(solver):
@@ -145,6 +159,7 @@ def _peer_runs(n: int, steps: int, wanted) -> dict:
         (RK4, "rk4"): spinax_run(solvers.Renormalise(solvers.RK4())),
         (NO_SQUISH, "no_squish"): spinax_run(solvers.NoSquish()),
         (BASELINE, "rk4"): _peers.make_diffrax_batched(q0, w0, DT, steps),
+        (JAX_LOOP, "rk4"): _peers.make_jax_loop(q0, w0, DT, steps),
     }
     if n <= 10_000:
         runs[(VMAP, "rk4")] = _peers.make_diffrax_vmap(q0, w0, DT, steps)
