@@ -112,6 +112,20 @@ def _horner(z: Array, coefficients: tuple[float, ...]) -> Array:
     return acc
 
 
+def materialised(*values: Array) -> tuple[Array, ...]:
+    """``values``, unchanged, computed once into memory before their consumers run.
+
+    XLA:CPU gives each output array of a step its own loop and copies a cheap producer (a
+    cosine polynomial, say) into every loop that reads it: a value that all four components of
+    a quaternion product read is computed four times. It does not copy a division, so each
+    value is divided by a run-time one (``1 + 0·x``, exactly 1 for finite ``x``; a constant
+    one would be folded away): the same numbers, fewer operations. (``lax.optimization_barrier``
+    does not help: XLA:CPU removes it before fusing.)
+    """
+    one = 1 + 0 * values[0]
+    return tuple(v / one for v in values)
+
+
 def sincos(x: Array) -> tuple[Array, Array]:
     """``(sin x, cos x)`` by arithmetic that XLA vectorises (1 ulp absolute in float64).
 
@@ -164,7 +178,7 @@ def exp(r: Vec) -> Quat:
     theta = jnp.sqrt(jnp.where(small, 1, theta_sq))
     series = 1 + theta_sq * (-1 / 8 + theta_sq / 384)  # Horner's form, as in sinc_half
     cos_half = jnp.where(small, series, sincos(theta / 2)[1])
-    s = sinc_half(theta_sq)
+    cos_half, s = materialised(cos_half, sinc_half(theta_sq))
     return (cos_half, *(s * x for x in r))
 
 

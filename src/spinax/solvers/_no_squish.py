@@ -3,7 +3,7 @@
 import equinox as eqx
 from jaxtyping import Array, Float
 
-from .._components import Quat, Vec, conjugate, multiply, rotate, sincos, unstack
+from .._components import Quat, Vec, conjugate, materialised, multiply, rotate, sincos, unstack
 from ..models import ComponentBody, DiagonalInertiaComponents
 from ._splitting import AbstractSplitting
 
@@ -37,15 +37,12 @@ def free_rotor(
     Args:
         inverse: ``(1/I1, 1/I2, 1/I3)``.
     """
-    # XLA:CPU compiles each output of a step into its own loop and copies cheap producers into
-    # every loop that needs them, so each of the seven outputs would recompute all five
-    # (sin, cos) pairs. It does not copy divisions: dividing by a one known only at run time
+    # Each of the seven outputs would recompute all five (sin, cos) pairs; ``materialised``
     # keeps each pair computed once (2x on the throughput scene, docs/benchmarks.md).
     for _ in range(substeps):
         for k, fraction in _SEQUENCE:
             zeta = (h * (fraction / (2 * substeps))) * momentum[k] * inverse[k]
-            one = 1 + 0 * zeta  # not folded (0 · NaN is NaN), so the division stays
-            sin, cos = (x / one for x in sincos(zeta))
+            sin, cos = materialised(*sincos(zeta))
             q = tuple(cos * a + sin * b for a, b in zip(q, _times_axis(q, k), strict=True))
             sin_2, cos_2 = 2 * sin * cos, cos * cos - sin * sin
             i, j = (k + 1) % 3, (k + 2) % 3
