@@ -25,7 +25,8 @@ Q0 = Rotation.from_rotvec([0.3, -0.2, 0.5]).as_quat(scalar_first=True)
 def _special_motions():
     """(moments, ω0) rows: ε = 1e-16 … 1e-6 off (and exactly on) each principal axis of
     I = (1, 2, 3) and of (2.5, 0.8, 1.7), the issue's separatrix body on it and 1e-9 to either
-    side, symmetric tops in their plane of equal moments and along and next to their axis."""
+    side, symmetric tops in their plane of equal moments and along and next to their axis,
+    and the slow motions next to equal moments and spheres."""
     rows = []
     for moments, spin in [((1.0, 2.0, 3.0), 2.0), ((2.5, 0.8, 1.7), -1.3)]:
         for axis in range(3):
@@ -41,6 +42,20 @@ def _special_motions():
         ((3.0, 9.0, 9.0), np.array([1.2, 0.0, 0.0])),
         ((3.0, 9.0, 9.0), np.array([1.2, 1e-12, 0.0])),
     ]
+    # Slow body-frame motion (λ → 0): tops 1e-12 … 1e-6 off their plane of equal moments,
+    # nearly equal moments (an oblate and a prolate pair, in and next to their plane) and
+    # bodies 1e-12 … 1e-6 from a sphere; at t = 2 some are past the short arc.
+    for eps in (1e-12, 1e-9, 1e-6):
+        rows += [
+            ((1.0, 1.0, 2.0), np.array([0.3, -1.0, eps])),
+            ((3.0, 9.0, 9.0), np.array([eps, 0.6, -0.8])),
+            ((1.0, 1.0 + eps, 2.0), np.array([0.3, -1.0, eps])),
+            ((1.0, 1.0 + eps, 2.0), np.array([0.3, -1.0, 0.0])),
+            ((3.0, 9.0, 9.0 + eps), np.array([eps, 0.6, -0.8])),
+            ((2.0, 2.0, 2.0 + eps), np.array([0.3, -1.0, 0.7])),
+            ((2.0, 2.0 + eps, 2.0 + 2 * eps), np.array([0.3, -1.0, 0.7])),
+            ((2.0, 2.0 + eps, 2.0 - eps), np.array([-1.1, 0.2, 0.5])),
+        ]
     moments, w0 = (np.array(c) for c in zip(*rows, strict=True))
     return moments, np.broadcast_to(Q0, (len(w0), 4)).copy(), w0
 
@@ -66,20 +81,6 @@ def test_values_at_special_motions(special):
     angle = 2 * _orientation_error(q, q_ref)
     assert angle.max() < 1e-12, np.unravel_index(angle.argmax(), angle.shape)
     np.testing.assert_allclose(w, w_ref, rtol=0, atol=1e-12)
-
-
-@pytest.mark.xfail(strict=True, reason="open: the precession rate λ → 0 as 1/coefficient")
-def test_tops_next_to_their_plane_of_equal_moments():
-    """Known defect, left open: a top 1e-12 off its plane of equal moments (and so a body
-    1e-12 from a sphere) loses ~1e-4 rad, because ψ's elliptic part is coefficient · ΔΦ with
-    coefficient ∝ 1/λ and ΔΦ ∝ λ t taken as a difference of O(1) terms."""
-    moments = np.array([[1.0, 1.0, 2.0], [3.0, 9.0, 9.0]])
-    w0 = np.array([[0.3, -1.0, 1e-12], [2e-13, 0.6, -0.8]])
-    q0 = np.broadcast_to(Q0, (2, 4))
-    t = np.array([0.0, 2.0])
-    q_ref, _ = _integrate(_diag(moments), q0, w0, t)
-    q, _ = free_principal(moments, q0, w0, t)
-    assert 2 * _orientation_error(q, q_ref).max() < 1e-12
 
 
 def test_full_tensor_along_its_float64_intermediate_eigenvector():

@@ -34,6 +34,23 @@ sphere, ω along a principal axis or in the plane of two equal moments, ω = 0) 
 variational equations about it); within ``NEAR_AXIS`` of a principal axis the closed form keeps
 the value and the steady rotation about the axis gives the derivatives.
 
+Short arcs. Where the body-frame motion is slow (λ → 0: next to a plane of equal moments,
+next to a sphere) the coefficient G I31/(λ I1 I3) is huge and Φ(u) − Φ(u0) tiny, and forming
+u = u0 + v (v = λ t) rounds away v's digits: 3e-4 rad lost at 1e-12 from a top's plane of equal
+moments. For ``|v| a max(1, |n|/(β(1 + |n|))) <= 1`` (a = √(1 − n)) u is never formed: with
+``(s, c, d)`` the Jacobi functions at u0, v and u0 + v (indices 0, v, 1), the functions at
+u0 + v follow from the addition theorems (DLMF 22.8.1–3, D = 1 − k² s0² sv²), and::
+
+    Φ(u0 + v) − Φ(u0) = Π(n; am v) + (β/a) [atan2(a n s0 sv s1, β Q) − atan2(a sin Δ, C)]
+    C = c1 c0 + a² s1 s0,   Q = 1 − n s1² + n s0 sv c1 d1,
+    sin Δ = [s0 c0 cv (dv − 1) + sv d0 (c0² + s0² dv)] / D
+
+(Δ = am(u0 + v) − am u0; the first arctangent is Π's addition theorem, cf. DLMF 19.11.4, in
+arctangent form with its δ = (1 − n)(1 − k²/n) = a²/β², derived here; the second is
+arctan(a tan φ1) − arctan(a tan φ0) as one angle). The bound keeps both angles within 1 rad,
+on the principal branch; beyond it the difference of the two Φ loses at most about
+ε |Φ(u0)| G I31/(λ I1 I3), within a few times the input-rounding floor ε |ω| t.
+
 Accuracy wherever ω lies: the Jacobi functions are evaluated at ``u = p K + r`` with |r| <= K/2
 (``jacobi_shifted``), and the initial point from the components of m rather than from φ0, so
 that cn and dn keep their relative digits next to the intermediate axis (where k² → 1 and the
@@ -157,6 +174,7 @@ class _Elliptic:
         h = jnp.hypot(jnp.where(polar, 1, x), y)  # scaled: x², y² may underflow in float32
         sn0, cn0 = jnp.where(polar, 0, y / h), jnp.where(polar, 1, x / h)
         dn0 = jnp.sqrt(self.mc + self.k2 * cn0 * cn0)
+        self.start = sn0, cn0, dn0  # (sn, cn, dn)(u0)
         self.n = I3 * I21 / (I1 * (I2 - I3))
         self.root_1mn = jnp.sqrt(I2 * I31 / (I1 * I32))
         self.beta = jnp.abs(self.a3) / G
@@ -187,6 +205,10 @@ class _Elliptic:
         self.r0 = jnp.where(shift, -side * f[2], f[0])
         self.phase0 = pi[0] - self._arctan(sn0, cn0, jnp.arctan2(sn0, cn0))
         self.landen = landen(self.k2, self.mc)
+        # A short arc: |v| a max(β (1 + |n|), |n|) <= β (1 + |n|) (module docstring).
+        n_abs = jnp.abs(self.n)
+        self.short_scale = self.root_1mn * jnp.maximum(self.beta * (1 + n_abs), n_abs)
+        self.short_limit = self.beta * (1 + n_abs)
 
     def _arctan(self, sn, cn, am):
         """``(β/a) arctan(a tan φ)``, continuous in φ = am:
@@ -194,22 +216,48 @@ class _Elliptic:
         a = self.root_1mn
         return self.beta / a * (am + jnp.arctan((a - 1) * sn * cn / (cn * cn + a * sn * sn)))
 
-    def _phase(self, sn, cn, am, j):
-        """Φ(u) from the Jacobi functions of u (``am = φ' + jπ``: ``sin φ' = ±sn``,
-        ``cos² φ' = cn²``)."""
-        s = jnp.where(j % 2 == 0, sn, -sn)
-        _, pi = legendre_reduced(self.n, s, cn * cn, self.k2, self.mc)
-        return pi + periods(j, self.pi_complete) - self._arctan(sn, cn, am)
+    def _short_arc(self, sv, cv, dv):
+        """``(sn, cn, dn)(u0 + v)`` and ``Φ(u0 + v) − Φ(u0)`` from the functions at v and u0
+        by the addition theorems (module docstring, "Short arcs")."""
+        s0, c0, d0 = self.start
+        k2, n, a, beta = self.k2, self.n, self.root_1mn, self.beta
+        D = 1 - k2 * s0 * s0 * sv * sv
+        s1 = (s0 * cv * dv + sv * c0 * d0) / D
+        c1 = (c0 * cv - s0 * sv * d0 * dv) / D
+        d1 = (d0 * dv - k2 * s0 * sv * c0 * cv) / D
+        dv_minus_1 = -k2 * sv * sv / (1 + dv)
+        sin_turn = (s0 * c0 * cv * dv_minus_1 + sv * d0 * (c0 * c0 + s0 * s0 * dv)) / D
+        third_kind = jnp.arctan2(
+            a * n * s0 * sv * s1, beta * (1 - n * s1 * s1 + n * s0 * sv * c1 * d1)
+        )
+        turn = jnp.arctan2(a * sin_turn, c1 * c0 + a * a * s1 * s0)
+        return (s1, c1, d1), beta / a * (third_kind - turn)
 
     def __call__(self, t: Scalar):
         """``(m^J(t), ψ(t))``."""
-        w = self.r0 + self.lam * t
+        v = self.lam * t
+        short = jnp.abs(v) * self.short_scale <= self.short_limit
+        w = self.r0 + v
         quarters = jnp.where(self.finite, jnp.round(w / jnp.where(self.finite, self.quarter, 1)), 0)
         r = w - quarters * jnp.where(self.finite, self.quarter, 0)
-        sn, cn, dn, am, j = jacobi_shifted(self.landen, self.kc, self.p0 + quarters, r)
+        # One evaluation of the Jacobi functions and of Π serves both: at v on a short arc
+        # (|v| < 1 < K, so j = 0), at u otherwise.
+        sn, cn, dn, am, j = jacobi_shifted(
+            self.landen, self.kc, jnp.where(short, 0, self.p0 + quarters), jnp.where(short, v, r)
+        )
+        _, pi = legendre_reduced(self.n, jnp.where(j % 2 == 0, sn, -sn), cn * cn, self.k2, self.mc)
+        # The arc's formulas see v = 0 where unused: finite values and gradients.
+        arc, arc_phase = self._short_arc(
+            jnp.where(short, sn, 0), jnp.where(short, cn, 1), jnp.where(short, dn, 1)
+        )
+        phase = jnp.where(
+            short,
+            pi + arc_phase,
+            pi + periods(j, self.pi_complete) - self._arctan(sn, cn, am) - self.phase0,
+        )
+        sn, cn, dn = (jnp.where(short, f, g) for f, g in zip(arc, (sn, cn, dn), strict=True))
         m = jnp.stack([self.a1 * cn, self.a2 * sn, self.a3 * dn], axis=-1)
-        psi = self.rate * t + self.coefficient * (self._phase(sn, cn, am, j) - self.phase0)
-        return m, psi
+        return m, self.rate * t + self.coefficient * phase
 
 
 def _check_times(t: ArrayLike) -> Array:

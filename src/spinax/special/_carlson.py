@@ -30,7 +30,7 @@ def _root(x: Float[Array, "*batch"]) -> Float[Array, "*batch"]:
     return jnp.where(positive, jnp.sqrt(jnp.where(positive, x, 1)), 0)
 
 
-def _rc(
+def rc_with_difference(
     x: Float[Array, "*batch"], y: Float[Array, "*batch"], d: Float[Array, "*batch"]
 ) -> Float[Array, "*batch"]:
     """``R_C(x, y)`` for ``x >= 0``, ``y > 0``, given also ``d = y − x`` (DLMF 19.2.17–19).
@@ -38,12 +38,13 @@ def _rc(
     ``d > 0``: ``arctan(√(d/x))/√d`` (as ``atan2``, so ``x = 0`` gives ``π/(2√d)``);
     ``d < 0``: ``artanh(√(−d/x))/√−d = ln((√x + √−d)/√(x + d))/√−d``; near ``d = 0`` the series
     ``(1 − e/3 + e²/5 − e³/7 + e⁴/9)/√x``, ``e = d/x`` (error below ``e⁵/11`` < 1e-21 for
-    ``|e| < 1e-4``). The double ``where`` keeps unused branches (and their gradients) finite.
+    ``|e| < 1e-4``). The double ``where`` keeps unused branches (and their gradients) finite;
+    ``√x`` has a zero derivative at x = 0 (``_root``: a complete integral's ``cos² = 0``).
     """
     small = jnp.abs(d) < 1e-4 * x
     d_safe = jnp.where(small, 1, d)
     x_safe = jnp.where(small, x, 1)
-    root_x = jnp.sqrt(x)
+    root_x = _root(x)
     root = jnp.sqrt(jnp.abs(d_safe))
     rising = jnp.arctan2(root, root_x) / root
     falling = jnp.log((root_x + root) / jnp.sqrt(y)) / root
@@ -63,7 +64,7 @@ def elliprc(x: Float[ArrayLike, "*batch"], y: Float[ArrayLike, "*batch"]) -> Flo
         ``R_C(x, y)``, the broadcast shape of the arguments.
     """
     x, y = float_arrays(x, y)
-    return _rc(x, y, y - x)
+    return rc_with_difference(x, y, y - x)
 
 
 def _series_rf(dx, dy):
@@ -116,7 +117,7 @@ def rf_and_rj(
             rp = jnp.sqrt(pk)
             d = (rp + rx) * (rp + ry) * (rp + rz)
             e = power**3 * delta / (d * d)
-            total = total + power * _rc(jnp.ones_like(e), 1 + e, e) / d
+            total = total + power * rc_with_difference(jnp.ones_like(e), 1 + e, e) / d
         shrink = [(v + lam) / 4 for v in (xk, yk, zk, pk, mean_f, mean_j)]
         return (*shrink, total, power / 4), None
 

@@ -14,7 +14,7 @@ import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
 from ._args import float_arrays
-from ._carlson import rf_and_rj
+from ._carlson import rc_with_difference, rf_and_rj
 
 
 def reduce_amplitude(
@@ -36,13 +36,32 @@ def legendre_reduced(n, s, c_sq, m, mc):
     """``(F(φ'|m), Π(n; φ'|m))`` for a reduced amplitude (``s = sin φ'``, ``c_sq = cos² φ'``,
     ``mc = 1 − m``) from one shared Carlson duplication; ``n=None`` gives ``(F, None)``.
 
-    ``1 − m sin²φ`` is written ``mc + m cos²φ``: accurate where both m and sin²φ → 1.
-    ``s = 1, c_sq = 0`` gives the complete integrals ``(K(m), Π(n|m))`` (infinite at mc = 0).
+    ``1 − m sin²φ`` is written ``mc + m cos²φ``: accurate where both m and sin²φ → 1;
+    ``1 − n sin²φ`` likewise as ``(1 − n) + n cos²φ`` for ``n > 0``, and as it stands for
+    ``n < 0`` (a sum of positive terms). For ``n < −1`` the characteristic is first moved to
+    ``n' = m/n`` in ``(−1, 0]`` (DLMF 19.7.9, with ``c = csc²φ`` scaled out)::
+
+        Π(n; φ|m) = s R_C(x, x + s² (1 − n)(1 − n')) − (n'/3) s³ R_J(c², 1 − m s², 1, 1 − n' s²)
+
+    with ``x = cos²φ (1 − m s²)``: the duplication's arguments then stay within a factor
+    ``1 + m`` of each other, where for large ``|n|`` they would spread beyond what its fixed
+    step count resolves (1.6% wrong at n = −5e11). ``s = 1, c_sq = 0`` gives the complete
+    integrals ``(K(m), Π(n|m))`` (infinite at mc = 0).
     """
-    p = None if n is None else (1 - n) + n * c_sq
-    rf, rj = rf_and_rj(c_sq, mc + m * c_sq, jnp.ones_like(c_sq), p)
+    if n is None:
+        return s * rf_and_rj(c_sq, mc + m * c_sq, jnp.ones_like(c_sq))[0], None
+    s_sq = s * s
+    y = mc + m * c_sq
+    moved = n < -1
+    n_moved = m / jnp.where(moved, n, -1)
+    characteristic = jnp.where(moved, n_moved, n)
+    p = jnp.where(characteristic < 0, 1 - characteristic * s_sq, (1 - n) + n * c_sq)
+    rf, rj = rf_and_rj(c_sq, y, jnp.ones_like(c_sq), p)
     f = s * rf
-    return f, None if n is None else f + n / 3 * (s * s * s) * rj
+    third = characteristic / 3 * (s_sq * s) * rj
+    x = c_sq * y
+    d = s_sq * (1 - n) * (1 - n_moved)
+    return f, jnp.where(moved, s * rc_with_difference(x, x + d, d) - third, f + third)
 
 
 def _complete(n, j, m, mc):
