@@ -126,6 +126,10 @@ GRADIENT_CASES = [  # (moments, ω0, t)
     ((2.5, 0.8, 1.7), (3e-8, -1.3, 3e-8), 3.0),  # next to an axis of another body
     ((2.5, 0.8, 1.7), (0.6, 1e-16, -0.9), 2.5),  # ω2 = 1e-16 (not steady)
     ((3.0, 9.0, 9.0), (1.2, 0.0, 0.0), 4.0),  # a prolate top about its axis
+    ((2.0, 2.0, 2.0 + 1e-12), (0.3, -1.0, 0.7), 2.0),  # issue 4: 1e-12 from a sphere
+    ((2.0, 2.0 + 1e-12, 2.0 + 2e-12), (0.3, -1.0, 0.7), 2.0),  # three moments 1e-12 apart
+    ((1.0, 1.0, 2.0), (0.3, -1.0, 1e-12), 2.0),  # a top 1e-12 off its plane of equal moments
+    ((1.0, 1.0 + 1e-12, 2.0), (0.3, -1.0, 1e-12), 1.0),  # nearly equal moments, short arc
 ]
 
 

@@ -67,7 +67,7 @@ from .. import quaternion
 from .._math import cross, safe_norm
 from .._shapes import as_inexact, broadcast_batch, check_last_axis
 from ..special._jacobi import jacobi_shifted, landen
-from ..special._legendre import legendre_reduced, periods
+from ..special._legendre import legendre_reduced, legendre_scaled, periods
 from ._steady import steady_motion
 
 Scalar = Float[Array, "*batch"]
@@ -174,7 +174,18 @@ class _Elliptic:
         h = jnp.hypot(jnp.where(polar, 1, x), y)  # scaled: x², y² may underflow in float32
         sn0, cn0 = jnp.where(polar, 0, y / h), jnp.where(polar, 1, x / h)
         dn0 = jnp.sqrt(self.mc + self.k2 * cn0 * cn0)
-        self.start = sn0, cn0, dn0  # (sn, cn, dn)(u0)
+        # The short arc's constants, as products that keep their derivatives where k², n and λ
+        # alone do not (module docstring): λ², k²λ², nλ², n' = k²/n, the Euler coefficients.
+        self.m0 = m1, m2, m3
+        self.lam_sq = d1 * I32 / (I1 * I2 * I3)
+        self.k2_lam_sq = -d3 * I21 / (I1 * I2 * I3)
+        self.n_lam_sq = -I21 * d1 / (I1 * I1 * I2)
+        self.n_moved = d3 * I1 / (d1 * I3)
+        self.euler = I32 / (I2 * I3), I31 / (I1 * I3), I21 / (I1 * I2)
+        # n sn0²/m2² = I3 I21/(I1 I2 Δ3) and its inverse (the one to use where it is large).
+        self.g = I3 * I21 / (I1 * I2 * d3)
+        self.g_inverse = I1 * I2 * d3 / (I3 * jnp.where(I21 == 0, 1, I21))
+        self.c_inverse = I1 * d3 / I31  # −m1²/cn0²
         self.n = I3 * I21 / (I1 * (I2 - I3))
         self.root_1mn = jnp.sqrt(I2 * I31 / (I1 * I32))
         self.beta = jnp.abs(self.a3) / G
@@ -216,22 +227,38 @@ class _Elliptic:
         a = self.root_1mn
         return self.beta / a * (am + jnp.arctan((a - 1) * sn * cn / (cn * cn + a * sn * sn)))
 
-    def _short_arc(self, sv, cv, dv):
-        """``(sn, cn, dn)(u0 + v)`` and ``Φ(u0 + v) − Φ(u0)`` from the functions at v and u0
-        by the addition theorems (module docstring, "Short arcs")."""
-        s0, c0, d0 = self.start
-        k2, n, a, beta = self.k2, self.n, self.root_1mn, self.beta
-        D = 1 - k2 * s0 * s0 * sv * sv
-        s1 = (s0 * cv * dv + sv * c0 * d0) / D
-        c1 = (c0 * cv - s0 * sv * d0 * dv) / D
-        d1 = (d0 * dv - k2 * s0 * sv * c0 * cv) / D
-        dv_minus_1 = -k2 * sv * sv / (1 + dv)
-        sin_turn = (s0 * c0 * cv * dv_minus_1 + sv * d0 * (c0 * c0 + s0 * s0 * dv)) / D
-        third_kind = jnp.arctan2(
-            a * n * s0 * sv * s1, beta * (1 - n * s1 * s1 + n * s0 * sv * c1 * d1)
+    def _short_arc(self, t, sv):
+        """``m^J(t)`` and ``(Φ(u0 + v) − Φ(u0))/λ`` on a short arc (module docstring), from
+        ``sv = sn v`` or, for ``|v| < 1e-3``, the series of ``sn(λt)/λ`` in t."""
+        m1, m2, m3 = self.m0
+        e1, e2, e3 = self.euler
+        A, B = self.lam_sq, self.k2_lam_sq
+        t_sq = t * t
+        series = t * (1 - (A + B) * t_sq / 6 + (A * A + 14 * A * B + B * B) * t_sq * t_sq / 120)
+        S = jnp.where(
+            jnp.abs(self.lam * t) < 1e-3, series, sv / jnp.where(self.lam == 0, 1, self.lam)
         )
-        turn = jnp.arctan2(a * sin_turn, c1 * c0 + a * a * s1 * s0)
-        return (s1, c1, d1), beta / a * (third_kind - turn)
+        S_sq = S * S
+        cv, dv = jnp.sqrt(1 - A * S_sq), jnp.sqrt(1 - B * S_sq)
+        D = 1 - e1 * e3 * m2 * m2 * S_sq
+        m = (
+            (m1 * cv - e1 * m2 * m3 * S * dv) / D,
+            (m2 * cv * dv + e2 * m1 * m3 * S) / D,
+            (m3 * dv - e3 * m1 * m2 * S * cv) / D,
+        )
+        _, pi = legendre_scaled(S, cv * cv, dv * dv, A, self.n_lam_sq, self.n_moved)
+        rho = _sign(self.lam) * self.G * jnp.abs(e2)  # a λ / β
+        # Π's angle: Y/Q scaled by 1/g where g is large (else 1 − g q cancels in the gradient).
+        y, q = m2 * m[1] * S, m[1] * m[1] - e2 * m2 * S * m[0] * m[2]
+        large = jnp.abs(self.g) * self.G**2 > 1
+        Y = jnp.where(large, y, self.g * y)
+        Q = jnp.where(large, self.g_inverse - q, 1 - self.g * q)
+        # The amplitude's angle, Z/C (C = −(m1(t) m1 + m2(t) m2)/c_inverse).
+        relax = 1 - e1 * e3 * m2 * m2 * S_sq / (1 + dv)
+        Z = _sign(m3) / self.G * (m3 * S * relax - e3 * m1 * m2 * cv * S_sq / (1 + dv)) / D
+        Z_over_C = -Z * self.c_inverse / (m[0] * m1 + m[1] * m2)
+        turn = Z_over_C * _atanc(rho * Z_over_C)
+        return jnp.stack(m, axis=-1), pi + Y / Q * _atanc(rho * Y / Q) - turn
 
     def __call__(self, t: Scalar):
         """``(m^J(t), ψ(t))``."""
@@ -240,24 +267,26 @@ class _Elliptic:
         w = self.r0 + v
         quarters = jnp.where(self.finite, jnp.round(w / jnp.where(self.finite, self.quarter, 1)), 0)
         r = w - quarters * jnp.where(self.finite, self.quarter, 0)
-        # One evaluation of the Jacobi functions and of Π serves both: at v on a short arc
-        # (|v| < 1 < K, so j = 0), at u otherwise.
         sn, cn, dn, am, j = jacobi_shifted(
             self.landen, self.kc, jnp.where(short, 0, self.p0 + quarters), jnp.where(short, v, r)
         )
         _, pi = legendre_reduced(self.n, jnp.where(j % 2 == 0, sn, -sn), cn * cn, self.k2, self.mc)
-        # The arc's formulas see v = 0 where unused: finite values and gradients.
-        arc, arc_phase = self._short_arc(
-            jnp.where(short, sn, 0), jnp.where(short, cn, 1), jnp.where(short, dn, 1)
-        )
-        phase = jnp.where(
-            short,
-            pi + arc_phase,
-            pi + periods(j, self.pi_complete) - self._arctan(sn, cn, am) - self.phase0,
-        )
-        sn, cn, dn = (jnp.where(short, f, g) for f, g in zip(arc, (sn, cn, dn), strict=True))
         m = jnp.stack([self.a1 * cn, self.a2 * sn, self.a3 * dn], axis=-1)
-        return m, self.rate * t + self.coefficient * phase
+        phase = pi + periods(j, self.pi_complete) - self._arctan(sn, cn, am) - self.phase0
+        # The arc's formulas see t = 0 where unused: finite values and gradients.
+        m_arc, phase_arc = self._short_arc(jnp.where(short, t, 0), jnp.where(short, sn, 0))
+        m = jnp.where(short[..., None], m_arc, m)
+        return m, self.rate * t + jnp.where(
+            short, self.G * self.euler[1] * phase_arc, self.coefficient * phase
+        )
+
+
+def _atanc(z: Scalar) -> Scalar:
+    """``arctan(z)/z``, with ``1 − z²/3 + z⁴/5`` for ``|z| < 1e-4`` (error below z⁶/7)."""
+    small = jnp.abs(z) < 1e-4
+    z_safe = jnp.where(small, 1, z)
+    z_sq = z * z
+    return jnp.where(small, 1 - z_sq / 3 + z_sq * z_sq / 5, jnp.arctan(z_safe) / z_safe)
 
 
 def _check_times(t: ArrayLike) -> Array:

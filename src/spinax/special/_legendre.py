@@ -36,32 +36,43 @@ def legendre_reduced(n, s, c_sq, m, mc):
     """``(F(φ'|m), Π(n; φ'|m))`` for a reduced amplitude (``s = sin φ'``, ``c_sq = cos² φ'``,
     ``mc = 1 − m``) from one shared Carlson duplication; ``n=None`` gives ``(F, None)``.
 
-    ``1 − m sin²φ`` is written ``mc + m cos²φ``: accurate where both m and sin²φ → 1;
-    ``1 − n sin²φ`` likewise as ``(1 − n) + n cos²φ`` for ``n > 0``, and as it stands for
-    ``n < 0`` (a sum of positive terms). For ``n < −1`` the characteristic is first moved to
-    ``n' = m/n`` in ``(−1, 0]`` (DLMF 19.7.9, with ``c = csc²φ`` scaled out)::
-
-        Π(n; φ|m) = s R_C(x, x + s² (1 − n)(1 − n')) − (n'/3) s³ R_J(c², 1 − m s², 1, 1 − n' s²)
-
-    with ``x = cos²φ (1 − m s²)``: the duplication's arguments then stay within a factor
-    ``1 + m`` of each other, where for large ``|n|`` they would spread beyond what its fixed
-    step count resolves (1.6% wrong at n = −5e11). ``s = 1, c_sq = 0`` gives the complete
-    integrals ``(K(m), Π(n|m))`` (infinite at mc = 0).
+    ``1 − m sin²φ`` is written ``mc + m cos²φ``: accurate where both m and sin²φ → 1.
+    ``s = 1, c_sq = 0`` gives the complete integrals ``(K(m), Π(n|m))`` (infinite at mc = 0).
     """
-    if n is None:
-        return s * rf_and_rj(c_sq, mc + m * c_sq, jnp.ones_like(c_sq))[0], None
-    s_sq = s * s
     y = mc + m * c_sq
-    moved = n < -1
-    n_moved = m / jnp.where(moved, n, -1)
-    characteristic = jnp.where(moved, n_moved, n)
-    p = jnp.where(characteristic < 0, 1 - characteristic * s_sq, (1 - n) + n * c_sq)
+    if n is None:
+        return s * rf_and_rj(c_sq, y, jnp.ones_like(c_sq))[0], None
+    moved = m / jnp.where(n < -1, n, -1)
+    return legendre_scaled(s, c_sq, y, jnp.ones_like(s), n, moved)
+
+
+def legendre_scaled(sigma, c_sq, y, alpha, n_alpha, n_moved):
+    """``(F(φ|m)/λ, Π(n; φ|m)/λ)`` for ``|φ| <= π/2`` given ``σ = sin φ/λ``, ``c_sq = cos²φ``,
+    ``y = 1 − m sin²φ``, ``α = λ²``, ``n α`` and ``n' = m/n`` (used where n < −1); λ = 1 is
+    ``legendre_reduced``. Given as products, the arguments keep their derivatives where n, m and
+    λ alone do not (a free body next to equal moments: n ∝ 1/I32, λ ∝ √I32).
+
+    ``F/λ = σ R_F(c², y, 1)``, ``Π/λ = F/λ + (nα/3) σ³ R_J(c², y, 1, 1 − nα σ²)`` (DLMF
+    19.25.5, 19.25.14), with ``1 − n sin²φ`` written ``(1 − n) + n cos²φ`` for n > 0. For n < −1
+    the characteristic is first moved to n' in (−1, 0] (DLMF 19.7.9, ``c = csc²φ`` scaled out)::
+
+        Π/λ = σ R_C(x, x + σ² (α − nα)(1 − n')) − (n'α/3) σ³ R_J(c², y, 1, 1 − n'α σ²)
+
+    with ``x = c² y``: the duplication's arguments then stay within a factor 1 + m of each other,
+    where for large |n| they spread beyond what its fixed step count resolves (1.6% wrong at
+    n = −5e11).
+    """
+    sigma_sq = sigma * sigma
+    moved = n_alpha < -alpha
+    characteristic = jnp.where(moved, n_moved * alpha, n_alpha)  # (n or n') λ²
+    n = n_alpha / alpha
+    p = jnp.where(characteristic < 0, 1 - characteristic * sigma_sq, (1 - n) + n * c_sq)
     rf, rj = rf_and_rj(c_sq, y, jnp.ones_like(c_sq), p)
-    f = s * rf
-    third = characteristic / 3 * (s_sq * s) * rj
+    f = sigma * rf
+    third = characteristic / 3 * (sigma_sq * sigma) * rj
     x = c_sq * y
-    d = s_sq * (1 - n) * (1 - n_moved)
-    return f, jnp.where(moved, s * rc_with_difference(x, x + d, d) - third, f + third)
+    d = sigma_sq * (alpha - n_alpha) * (1 - n_moved)
+    return f, jnp.where(moved, sigma * rc_with_difference(x, x + d, d) - third, f + third)
 
 
 def _complete(n, j, m, mc):
