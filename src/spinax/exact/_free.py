@@ -161,8 +161,12 @@ class _Elliptic:
         self.a1 = _sign(m1) * _sqrt(-I1 * d3 / I31)
         self.a2 = _sqrt(-I2 * d3 / I32)
         self.a3 = _sign(m3) * _sqrt(I3 * d1 / I31)
-        k2 = -d3 * I21 / (I32 * d1)
-        mc = I31 * d2 / (I32 * d1)
+        # A top (I21 = 0): k² = I21 · (−Δ3/(I32 Δ1)) and mc ≡ 1 need no derivative through the
+        # denominator (whose square underflows in float32 next to the plane of equal moments).
+        denominator = I32 * d1
+        denominator = jnp.where(I21 == 0, jax.lax.stop_gradient(denominator), denominator)
+        k2 = -d3 * I21 / denominator
+        mc = I31 * d2 / denominator
         # Each of k² and 1 − k² is accurate where it is small; take the other by subtraction.
         self.k2 = jnp.where(k2 < 0.5, k2, 1 - mc)
         self.mc = jnp.where(k2 < 0.5, 1 - k2, mc)
@@ -180,7 +184,8 @@ class _Elliptic:
         self.lam_sq = d1 * I32 / (I1 * I2 * I3)
         self.k2_lam_sq = -d3 * I21 / (I1 * I2 * I3)
         self.n_lam_sq = -I21 * d1 / (I1 * I1 * I2)
-        self.n_moved = d3 * I1 / (d1 * I3)
+        moved = I3 * jnp.abs(I21) > I1 * jnp.abs(I32)  # n < −1: k²/n is used (Carlson)
+        self.n_moved = jnp.where(moved, d3 * I1 / (jnp.where(moved, d1, 1) * I3), 0)
         self.euler = I32 / (I2 * I3), I31 / (I1 * I3), I21 / (I1 * I2)
         # n sn0²/m2² = I3 I21/(I1 I2 Δ3) and its inverse (the one to use where it is large).
         self.g = I3 * I21 / (I1 * I2 * d3)

@@ -65,7 +65,8 @@ def legendre_scaled(sigma, c_sq, y, alpha, n_alpha, n_moved):
     sigma_sq = sigma * sigma
     moved = n_alpha < -alpha
     characteristic = jnp.where(moved, n_moved * alpha, n_alpha)  # (n or n') λ²
-    n = n_alpha / alpha
+    positive = n_alpha > 0
+    n = jnp.where(positive, n_alpha, 0) / jnp.where(positive, alpha, 1)
     p = jnp.where(characteristic < 0, 1 - characteristic * sigma_sq, (1 - n) + n * c_sq)
     rf, rj = rf_and_rj(c_sq, y, jnp.ones_like(c_sq), p)
     f = sigma * rf
