@@ -184,7 +184,8 @@ class _Elliptic:
         self.lam_sq = d1 * I32 / (I1 * I2 * I3)
         self.k2_lam_sq = -d3 * I21 / (I1 * I2 * I3)
         self.n_lam_sq = -I21 * d1 / (I1 * I1 * I2)
-        moved = I3 * jnp.abs(I21) > I1 * jnp.abs(I32)  # n < −1: k²/n is used (Carlson)
+        # k²/n, used where n < −1 (legendre_scaled); 0 for |n| < 1/2 (no derivative through Δ1).
+        moved = 2 * I3 * jnp.abs(I21) > I1 * jnp.abs(I32)
         self.n_moved = jnp.where(moved, d3 * I1 / (jnp.where(moved, d1, 1) * I3), 0)
         self.euler = I32 / (I2 * I3), I31 / (I1 * I3), I21 / (I1 * I2)
         # n sn0²/m2² = I3 I21/(I1 I2 Δ3) and its inverse (the one to use where it is large).
@@ -233,16 +234,16 @@ class _Elliptic:
         return self.beta / a * (am + jnp.arctan((a - 1) * sn * cn / (cn * cn + a * sn * sn)))
 
     def _short_arc(self, t, sv):
-        """``m^J(t)`` and ``(Φ(u0 + v) − Φ(u0))/λ`` on a short arc (module docstring), from
-        ``sv = sn v`` or, for ``|v| < 1e-3``, the series of ``sn(λt)/λ`` in t."""
+        """On a short arc (module docstring): ``m^J(t)``, ``(Φ(u0 + v) − Φ(u0))/λ`` less its
+        ``Π(n; am v)/λ``, and that integral's arguments; from ``sv = sn v`` or, for
+        ``|v| < 1e-3``, the series of ``sn(λt)/λ`` in t (DLMF 22.10.1; error below 1e-19)."""
         m1, m2, m3 = self.m0
         e1, e2, e3 = self.euler
         A, B = self.lam_sq, self.k2_lam_sq
         t_sq = t * t
         series = t * (1 - (A + B) * t_sq / 6 + (A * A + 14 * A * B + B * B) * t_sq * t_sq / 120)
-        S = jnp.where(
-            jnp.abs(self.lam * t) < 1e-3, series, sv / jnp.where(self.lam == 0, 1, self.lam)
-        )
+        tiny = jnp.abs(self.lam * t) < 1e-3
+        S = jnp.where(tiny, series, jnp.where(tiny, 0, sv) / jnp.where(tiny, 1, self.lam))
         S_sq = S * S
         cv, dv = jnp.sqrt(1 - A * S_sq), jnp.sqrt(1 - B * S_sq)
         D = 1 - e1 * e3 * m2 * m2 * S_sq
@@ -251,7 +252,6 @@ class _Elliptic:
             (m2 * cv * dv + e2 * m1 * m3 * S) / D,
             (m3 * dv - e3 * m1 * m2 * S * cv) / D,
         )
-        _, pi = legendre_scaled(S, cv * cv, dv * dv, A, self.n_lam_sq, self.n_moved)
         rho = _sign(self.lam) * self.G * jnp.abs(e2)  # a λ / β
         # Π's angle: Y/Q scaled by 1/g where g is large (else 1 − g q cancels in the gradient).
         y, q = m2 * m[1] * S, m[1] * m[1] - e2 * m2 * S * m[0] * m[2]
@@ -263,7 +263,8 @@ class _Elliptic:
         Z = _sign(m3) / self.G * (m3 * S * relax - e3 * m1 * m2 * cv * S_sq / (1 + dv)) / D
         Z_over_C = -Z * self.c_inverse / (m[0] * m1 + m[1] * m2)
         turn = Z_over_C * _atanc(rho * Z_over_C)
-        return jnp.stack(m, axis=-1), pi + Y / Q * _atanc(rho * Y / Q) - turn
+        arguments = S, 1 - A * S_sq, 1 - B * S_sq  # Π/λ's: σ = sn v/λ, cn² v, dn² v
+        return jnp.stack(m, axis=-1), Y / Q * _atanc(rho * Y / Q) - turn, arguments
 
     def __call__(self, t: Scalar):
         """``(m^J(t), ψ(t))``."""
@@ -275,14 +276,23 @@ class _Elliptic:
         sn, cn, dn, am, j = jacobi_shifted(
             self.landen, self.kc, jnp.where(short, 0, self.p0 + quarters), jnp.where(short, v, r)
         )
-        _, pi = legendre_reduced(self.n, jnp.where(j % 2 == 0, sn, -sn), cn * cn, self.k2, self.mc)
-        m = jnp.stack([self.a1 * cn, self.a2 * sn, self.a3 * dn], axis=-1)
-        phase = pi + periods(j, self.pi_complete) - self._arctan(sn, cn, am) - self.phase0
         # The arc's formulas see t = 0 where unused: finite values and gradients.
-        m_arc, phase_arc = self._short_arc(jnp.where(short, t, 0), jnp.where(short, sn, 0))
-        m = jnp.where(short[..., None], m_arc, m)
-        return m, self.rate * t + jnp.where(
-            short, self.G * self.euler[1] * phase_arc, self.coefficient * phase
+        m_arc, angles, (sigma, c_sq, y) = self._short_arc(
+            jnp.where(short, t, 0), jnp.where(short, sn, 0)
+        )
+        # One Carlson run: Π(n; am v)/λ on a short arc, Π(n; am u) (reduced) otherwise.
+        _, pi = legendre_scaled(
+            jnp.where(short, sigma, jnp.where(j % 2 == 0, sn, -sn)),
+            jnp.where(short, c_sq, cn * cn),
+            jnp.where(short, y, self.mc + self.k2 * cn * cn),
+            jnp.where(short, self.lam_sq, 1),
+            jnp.where(short, self.n_lam_sq, self.n),
+            self.n_moved,
+        )
+        phase = pi + periods(j, self.pi_complete) - self._arctan(sn, cn, am) - self.phase0
+        m = jnp.stack([self.a1 * cn, self.a2 * sn, self.a3 * dn], axis=-1)
+        return jnp.where(short[..., None], m_arc, m), self.rate * t + jnp.where(
+            short, self.G * self.euler[1] * (pi + angles), self.coefficient * phase
         )
 
 
