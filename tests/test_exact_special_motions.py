@@ -151,10 +151,9 @@ _directional = jax.jit(
 )
 
 
-@pytest.fixture(scope="module")
-def central_differences():
+def _reference_jacobian(cases):
     """∂(q, ω)/∂(I, ω0) of DOP853 by central differences (h = 1e-5): (N, 7, 6)."""
-    moments, w0, t = (np.array(c, dtype=float) for c in zip(*GRADIENT_CASES, strict=True))
+    moments, w0, t = (np.array(c, dtype=float) for c in zip(*cases, strict=True))
     h = 1e-5
     steps = np.concatenate([h * np.eye(6), -h * np.eye(6)])  # (12, 6): ±h along each input
     ends = np.zeros((len(t), 12, 7))
@@ -168,6 +167,11 @@ def central_differences():
         ends[cases] = np.concatenate([q[-1], omega[-1]], axis=-1).reshape(len(cases), 12, 7)
     columns = [(ends[:, k] - ends[:, k + 6]) / (2 * h) for k in range(6)]
     return moments, w0, t, np.stack(columns, axis=-1)
+
+
+@pytest.fixture(scope="module")
+def central_differences():
+    return _reference_jacobian(GRADIENT_CASES)
 
 
 @pytest.mark.slow  # ~50 s of compilation on 2 cores; the steady spins' gradients run by default
@@ -187,6 +191,24 @@ def test_jacfwd_grad_and_jvp_match_central_differences_of_the_reference(central_
     direction = np.random.default_rng(3).normal(size=(len(t), 6))
     _, tangent = _directional(moments, w0, t, direction[:, :3], direction[:, 3:])
     assert np.all(np.abs(tangent - np.einsum("nkj,nj->nk", fd, direction)) <= 6e-6 * scale[:, 0])
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="open: nearly equal moments past the short arc")
+def test_moment_gradient_of_nearly_equal_moments_past_the_short_arc():
+    """Known defect, left open: two moments 1e-12 apart, once |λ t| leaves the short arc of the
+    addition theorems (here λt ≈ 2e-6 and 9e-7), take the reduced-amplitude formulas, whose
+    parameters (n ∝ 1/I32, k²) have derivatives ~1e12–1e25 in the moments that must cancel:
+    the moment gradient is off by ~3e-5 of the Jacobian's largest entry (values stay exact)."""
+    cases = [
+        ((1.0, 1.0 + 1e-12, 2.0), (0.3, -1.0, 1e-12), 3.0),
+        ((3.0, 9.0, 9.0 + 1e-12), (2e-13, 0.6, -0.8), 2.0),
+    ]
+    moments, w0, t, fd = _reference_jacobian(cases)
+    dI, dw = _jacobian(moments, w0, t)
+    jacobian = np.concatenate([np.asarray(dI), np.asarray(dw)], axis=-1)
+    scale = np.abs(fd).max(axis=(1, 2), keepdims=True)
+    assert np.all(np.abs(jacobian - fd) <= 1e-6 * scale)
 
 
 # --- float32 ---
