@@ -3,6 +3,7 @@ scipy.special, quadrature and the DETEST B5 ODE; jit/vmap, gradients and float32
 
 import jax
 import jax.numpy as jnp
+import mpmath
 import numpy as np
 import pytest
 import scipy.integrate
@@ -141,6 +142,18 @@ def test_ellippiinc_known_values_and_quadrature(rng):
     np.testing.assert_allclose(ellippiinc(n, phi, m), quad, rtol=1e-12)
     complete = [_pi_quad(a, np.pi / 2, b) for a, b in zip(n, m, strict=True)]
     np.testing.assert_allclose(ellippi(n, m), complete, rtol=1e-12)
+
+
+def test_ellippiinc_at_large_negative_characteristics():
+    """n from −2 to −5e11 (a free body with two nearly equal moments), where the duplication's
+    arguments would spread beyond its fixed steps (1.6% wrong at n = −5e11 before n' = m/n,
+    DLMF 19.7.9): within 1e-13 of mpmath (dps 40), small amplitudes included."""
+    n = np.repeat([-2.0, -1e3, -1e6, -5e11], 3)
+    m = np.tile([0.0, 0.36, 0.92], 4)
+    phi = np.array([0.3, 1.2, -0.7, 1e-6, 4.0, 1.5, -2.5, 0.9, 1e-3, 7.0, -1.1, 3e-7])
+    mpmath.mp.dps = 40
+    expected = [float(mpmath.ellippi(*args)) for args in zip(n, phi, m, strict=True)]
+    np.testing.assert_allclose(ellippiinc(n, phi, m), expected, rtol=1e-13)
 
 
 def test_legendre_integrals_continuous_across_half_periods():

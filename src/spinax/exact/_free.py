@@ -49,7 +49,19 @@ u0 + v follow from the addition theorems (DLMF 22.8.1–3, D = 1 − k² s0² sv
 arctangent form with its δ = (1 − n)(1 − k²/n) = a²/β², derived here; the second is
 arctan(a tan φ1) − arctan(a tan φ0) as one angle). The bound keeps both angles within 1 rad,
 on the principal branch; beyond it the difference of the two Φ loses at most about
-ε |Φ(u0)| G I31/(λ I1 I3), within a few times the input-rounding floor ε |ω| t.
+ε |Φ(u0)| G I31/(λ I1 I3), within a few times the input-rounding floor ε |ω| t. On the arc
+everything is written in products that stay finite and smooth as moments become equal (k², n
+and λ alone have derivatives up to ~1e25 there, which the closed form's autodiff would have
+to cancel): with ``S = sn(λt)/λ`` (its Maclaurin series in t for |λt| < 1e-3),
+``cn v = √(1 − λ² S²)``, ``dn v = √(1 − k²λ² S²)`` and the Euler coefficients
+``e = (I32/(I2 I3), I31/(I1 I3), I21/(I1 I2))`` (ṁ = (−e1 m2 m3, e2 m3 m1, −e3 m1 m2))::
+
+    m1(t) = (m1 cn v − e1 m2 m3 S dn v)/D,   m2(t) = (m2 cn v dn v + e2 m1 m3 S)/D,
+    m3(t) = (m3 dn v − e3 m1 m2 S cn v)/D,   D = 1 − e1 e3 m2² S²
+
+(m without argument at t = 0), λ² = Δ1 I32/(I1 I2 I3), k²λ² = −Δ3 I21/(I1 I2 I3),
+nλ² = −I21 Δ1/(I1² I2), k²/n = Δ3 I1/(Δ1 I3), and both arctangents as (y/x) atanc(ρ y/x)
+with ρ = aλ/β = sgn(λ) G |I31|/(I1 I3).
 
 Accuracy wherever ω lies: the Jacobi functions are evaluated at ``u = p K + r`` with |r| <= K/2
 (``jacobi_shifted``), and the initial point from the components of m rather than from φ0, so
