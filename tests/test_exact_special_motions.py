@@ -25,7 +25,8 @@ Q0 = Rotation.from_rotvec([0.3, -0.2, 0.5]).as_quat(scalar_first=True)
 def _special_motions():
     """(moments, ω0) rows: ε = 1e-16 … 1e-6 off (and exactly on) each principal axis of
     I = (1, 2, 3) and of (2.5, 0.8, 1.7), the issue's separatrix body on it and 1e-9 to either
-    side, symmetric tops in their plane of equal moments and along and next to their axis."""
+    side, symmetric tops in their plane of equal moments and along and next to their axis,
+    and the slow motions next to equal moments and spheres."""
     rows = []
     for moments, spin in [((1.0, 2.0, 3.0), 2.0), ((2.5, 0.8, 1.7), -1.3)]:
         for axis in range(3):
@@ -41,6 +42,20 @@ def _special_motions():
         ((3.0, 9.0, 9.0), np.array([1.2, 0.0, 0.0])),
         ((3.0, 9.0, 9.0), np.array([1.2, 1e-12, 0.0])),
     ]
+    # Slow body-frame motion (λ → 0): tops 1e-12 … 1e-6 off their plane of equal moments,
+    # nearly equal moments (an oblate and a prolate pair, in and next to their plane) and
+    # bodies 1e-12 … 1e-6 from a sphere; at t = 2 some are past the short arc.
+    for eps in (1e-12, 1e-9, 1e-6):
+        rows += [
+            ((1.0, 1.0, 2.0), np.array([0.3, -1.0, eps])),
+            ((3.0, 9.0, 9.0), np.array([eps, 0.6, -0.8])),
+            ((1.0, 1.0 + eps, 2.0), np.array([0.3, -1.0, eps])),
+            ((1.0, 1.0 + eps, 2.0), np.array([0.3, -1.0, 0.0])),
+            ((3.0, 9.0, 9.0 + eps), np.array([eps, 0.6, -0.8])),
+            ((2.0, 2.0, 2.0 + eps), np.array([0.3, -1.0, 0.7])),
+            ((2.0, 2.0 + eps, 2.0 + 2 * eps), np.array([0.3, -1.0, 0.7])),
+            ((2.0, 2.0 + eps, 2.0 - eps), np.array([-1.1, 0.2, 0.5])),
+        ]
     moments, w0 = (np.array(c) for c in zip(*rows, strict=True))
     return moments, np.broadcast_to(Q0, (len(w0), 4)).copy(), w0
 
@@ -66,20 +81,6 @@ def test_values_at_special_motions(special):
     angle = 2 * _orientation_error(q, q_ref)
     assert angle.max() < 1e-12, np.unravel_index(angle.argmax(), angle.shape)
     np.testing.assert_allclose(w, w_ref, rtol=0, atol=1e-12)
-
-
-@pytest.mark.xfail(strict=True, reason="open: the precession rate λ → 0 as 1/coefficient")
-def test_tops_next_to_their_plane_of_equal_moments():
-    """Known defect, left open: a top 1e-12 off its plane of equal moments (and so a body
-    1e-12 from a sphere) loses ~1e-4 rad, because ψ's elliptic part is coefficient · ΔΦ with
-    coefficient ∝ 1/λ and ΔΦ ∝ λ t taken as a difference of O(1) terms."""
-    moments = np.array([[1.0, 1.0, 2.0], [3.0, 9.0, 9.0]])
-    w0 = np.array([[0.3, -1.0, 1e-12], [2e-13, 0.6, -0.8]])
-    q0 = np.broadcast_to(Q0, (2, 4))
-    t = np.array([0.0, 2.0])
-    q_ref, _ = _integrate(_diag(moments), q0, w0, t)
-    q, _ = free_principal(moments, q0, w0, t)
-    assert 2 * _orientation_error(q, q_ref).max() < 1e-12
 
 
 def test_full_tensor_along_its_float64_intermediate_eigenvector():
@@ -125,6 +126,10 @@ GRADIENT_CASES = [  # (moments, ω0, t)
     ((2.5, 0.8, 1.7), (3e-8, -1.3, 3e-8), 3.0),  # next to an axis of another body
     ((2.5, 0.8, 1.7), (0.6, 1e-16, -0.9), 2.5),  # ω2 = 1e-16 (not steady)
     ((3.0, 9.0, 9.0), (1.2, 0.0, 0.0), 4.0),  # a prolate top about its axis
+    ((2.0, 2.0, 2.0 + 1e-12), (0.3, -1.0, 0.7), 2.0),  # issue 4: 1e-12 from a sphere
+    ((2.0, 2.0 + 1e-12, 2.0 + 2e-12), (0.3, -1.0, 0.7), 2.0),  # three moments 1e-12 apart
+    ((1.0, 1.0, 2.0), (0.3, -1.0, 1e-12), 2.0),  # a top 1e-12 off its plane of equal moments
+    ((1.0, 1.0 + 1e-12, 2.0), (0.3, -1.0, 1e-12), 1.0),  # nearly equal moments, short arc
 ]
 
 
@@ -146,10 +151,9 @@ _directional = jax.jit(
 )
 
 
-@pytest.fixture(scope="module")
-def central_differences():
+def _reference_jacobian(cases):
     """∂(q, ω)/∂(I, ω0) of DOP853 by central differences (h = 1e-5): (N, 7, 6)."""
-    moments, w0, t = (np.array(c, dtype=float) for c in zip(*GRADIENT_CASES, strict=True))
+    moments, w0, t = (np.array(c, dtype=float) for c in zip(*cases, strict=True))
     h = 1e-5
     steps = np.concatenate([h * np.eye(6), -h * np.eye(6)])  # (12, 6): ±h along each input
     ends = np.zeros((len(t), 12, 7))
@@ -163,6 +167,11 @@ def central_differences():
         ends[cases] = np.concatenate([q[-1], omega[-1]], axis=-1).reshape(len(cases), 12, 7)
     columns = [(ends[:, k] - ends[:, k + 6]) / (2 * h) for k in range(6)]
     return moments, w0, t, np.stack(columns, axis=-1)
+
+
+@pytest.fixture(scope="module")
+def central_differences():
+    return _reference_jacobian(GRADIENT_CASES)
 
 
 @pytest.mark.slow  # ~50 s of compilation on 2 cores; the steady spins' gradients run by default
@@ -182,6 +191,24 @@ def test_jacfwd_grad_and_jvp_match_central_differences_of_the_reference(central_
     direction = np.random.default_rng(3).normal(size=(len(t), 6))
     _, tangent = _directional(moments, w0, t, direction[:, :3], direction[:, 3:])
     assert np.all(np.abs(tangent - np.einsum("nkj,nj->nk", fd, direction)) <= 6e-6 * scale[:, 0])
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="open: nearly equal moments past the short arc")
+def test_moment_gradient_of_nearly_equal_moments_past_the_short_arc():
+    """Known defect, left open: two moments 1e-12 apart, once |λ t| leaves the short arc of the
+    addition theorems (here λt ≈ 2e-6 and 9e-7), take the reduced-amplitude formulas, whose
+    parameters (n ∝ 1/I32, k²) have derivatives ~1e12–1e25 in the moments that must cancel:
+    the moment gradient is off by ~3e-5 of the Jacobian's largest entry (values stay exact)."""
+    cases = [
+        ((1.0, 1.0 + 1e-12, 2.0), (0.3, -1.0, 1e-12), 3.0),
+        ((3.0, 9.0, 9.0 + 1e-12), (2e-13, 0.6, -0.8), 2.0),
+    ]
+    moments, w0, t, fd = _reference_jacobian(cases)
+    dI, dw = _jacobian(moments, w0, t)
+    jacobian = np.concatenate([np.asarray(dI), np.asarray(dw)], axis=-1)
+    scale = np.abs(fd).max(axis=(1, 2), keepdims=True)
+    assert np.all(np.abs(jacobian - fd) <= 1e-6 * scale)
 
 
 # --- float32 ---

@@ -34,6 +34,35 @@ sphere, ω along a principal axis or in the plane of two equal moments, ω = 0) 
 variational equations about it); within ``NEAR_AXIS`` of a principal axis the closed form keeps
 the value and the steady rotation about the axis gives the derivatives.
 
+Short arcs. Where the body-frame motion is slow (λ → 0: next to a plane of equal moments,
+next to a sphere) the coefficient G I31/(λ I1 I3) is huge and Φ(u) − Φ(u0) tiny, and forming
+u = u0 + v (v = λ t) rounds away v's digits: 3e-4 rad lost at 1e-12 from a top's plane of equal
+moments. For ``|v| a max(1, |n|/(β(1 + |n|))) <= 1`` (a = √(1 − n)) u is never formed: with
+``(s, c, d)`` the Jacobi functions at u0, v and u0 + v (indices 0, v, 1), the functions at
+u0 + v follow from the addition theorems (DLMF 22.8.1–3, D = 1 − k² s0² sv²), and::
+
+    Φ(u0 + v) − Φ(u0) = Π(n; am v) + (β/a) [atan2(a n s0 sv s1, β Q) − atan2(a sin Δ, C)]
+    C = c1 c0 + a² s1 s0,   Q = 1 − n s1² + n s0 sv c1 d1,
+    sin Δ = [s0 c0 cv (dv − 1) + sv d0 (c0² + s0² dv)] / D
+
+(Δ = am(u0 + v) − am u0; the first arctangent is Π's addition theorem, cf. DLMF 19.11.4, in
+arctangent form with its δ = (1 − n)(1 − k²/n) = a²/β², derived here; the second is
+arctan(a tan φ1) − arctan(a tan φ0) as one angle). The bound keeps both angles within 1 rad,
+on the principal branch; beyond it the difference of the two Φ loses at most about
+ε |Φ(u0)| G I31/(λ I1 I3), within a few times the input-rounding floor ε |ω| t. On the arc
+everything is written in products that stay finite and smooth as moments become equal (k², n
+and λ alone have derivatives up to ~1e25 there, which the closed form's autodiff would have
+to cancel): with ``S = sn(λt)/λ`` (its Maclaurin series in t for |λt| < 1e-3),
+``cn v = √(1 − λ² S²)``, ``dn v = √(1 − k²λ² S²)`` and the Euler coefficients
+``e = (I32/(I2 I3), I31/(I1 I3), I21/(I1 I2))`` (ṁ = (−e1 m2 m3, e2 m3 m1, −e3 m1 m2))::
+
+    m1(t) = (m1 cn v − e1 m2 m3 S dn v)/D,   m2(t) = (m2 cn v dn v + e2 m1 m3 S)/D,
+    m3(t) = (m3 dn v − e3 m1 m2 S cn v)/D,   D = 1 − e1 e3 m2² S²
+
+(m without argument at t = 0), λ² = Δ1 I32/(I1 I2 I3), k²λ² = −Δ3 I21/(I1 I2 I3),
+nλ² = −I21 Δ1/(I1² I2), k²/n = Δ3 I1/(Δ1 I3), and both arctangents as (y/x) atanc(ρ y/x)
+with ρ = aλ/β = sgn(λ) G |I31|/(I1 I3).
+
 Accuracy wherever ω lies: the Jacobi functions are evaluated at ``u = p K + r`` with |r| <= K/2
 (``jacobi_shifted``), and the initial point from the components of m rather than from φ0, so
 that cn and dn keep their relative digits next to the intermediate axis (where k² → 1 and the
@@ -50,7 +79,7 @@ from .. import quaternion
 from .._math import cross, safe_norm
 from .._shapes import as_inexact, broadcast_batch, check_last_axis
 from ..special._jacobi import jacobi_shifted, landen
-from ..special._legendre import legendre_reduced, periods
+from ..special._legendre import legendre_reduced, legendre_scaled, periods
 from ._steady import steady_motion
 
 Scalar = Float[Array, "*batch"]
@@ -144,8 +173,12 @@ class _Elliptic:
         self.a1 = _sign(m1) * _sqrt(-I1 * d3 / I31)
         self.a2 = _sqrt(-I2 * d3 / I32)
         self.a3 = _sign(m3) * _sqrt(I3 * d1 / I31)
-        k2 = -d3 * I21 / (I32 * d1)
-        mc = I31 * d2 / (I32 * d1)
+        # A top (I21 = 0): k² = I21 · (−Δ3/(I32 Δ1)) and mc ≡ 1 need no derivative through the
+        # denominator (whose square underflows in float32 next to the plane of equal moments).
+        denominator = I32 * d1
+        denominator = jnp.where(I21 == 0, jax.lax.stop_gradient(denominator), denominator)
+        k2 = -d3 * I21 / denominator
+        mc = I31 * d2 / denominator
         # Each of k² and 1 − k² is accurate where it is small; take the other by subtraction.
         self.k2 = jnp.where(k2 < 0.5, k2, 1 - mc)
         self.mc = jnp.where(k2 < 0.5, 1 - k2, mc)
@@ -157,6 +190,20 @@ class _Elliptic:
         h = jnp.hypot(jnp.where(polar, 1, x), y)  # scaled: x², y² may underflow in float32
         sn0, cn0 = jnp.where(polar, 0, y / h), jnp.where(polar, 1, x / h)
         dn0 = jnp.sqrt(self.mc + self.k2 * cn0 * cn0)
+        # The short arc's constants, as products that keep their derivatives where k², n and λ
+        # alone do not (module docstring): λ², k²λ², nλ², n' = k²/n, the Euler coefficients.
+        self.m0 = m1, m2, m3
+        self.lam_sq = d1 * I32 / (I1 * I2 * I3)
+        self.k2_lam_sq = -d3 * I21 / (I1 * I2 * I3)
+        self.n_lam_sq = -I21 * d1 / (I1 * I1 * I2)
+        # k²/n, used where n < −1 (legendre_scaled); 0 for |n| < 1/2 (no derivative through Δ1).
+        moved = 2 * I3 * jnp.abs(I21) > I1 * jnp.abs(I32)
+        self.n_moved = jnp.where(moved, d3 * I1 / (jnp.where(moved, d1, 1) * I3), 0)
+        self.euler = I32 / (I2 * I3), I31 / (I1 * I3), I21 / (I1 * I2)
+        # n sn0²/m2² = I3 I21/(I1 I2 Δ3) and its inverse (the one to use where it is large).
+        self.g = I3 * I21 / (I1 * I2 * d3)
+        self.g_inverse = I1 * I2 * d3 / (I3 * jnp.where(I21 == 0, 1, I21))
+        self.c_inverse = I1 * d3 / I31  # −m1²/cn0²
         self.n = I3 * I21 / (I1 * (I2 - I3))
         self.root_1mn = jnp.sqrt(I2 * I31 / (I1 * I32))
         self.beta = jnp.abs(self.a3) / G
@@ -187,6 +234,10 @@ class _Elliptic:
         self.r0 = jnp.where(shift, -side * f[2], f[0])
         self.phase0 = pi[0] - self._arctan(sn0, cn0, jnp.arctan2(sn0, cn0))
         self.landen = landen(self.k2, self.mc)
+        # A short arc: |v| a max(β (1 + |n|), |n|) <= β (1 + |n|) (module docstring).
+        n_abs = jnp.abs(self.n)
+        self.short_scale = self.root_1mn * jnp.maximum(self.beta * (1 + n_abs), n_abs)
+        self.short_limit = self.beta * (1 + n_abs)
 
     def _arctan(self, sn, cn, am):
         """``(β/a) arctan(a tan φ)``, continuous in φ = am:
@@ -194,22 +245,75 @@ class _Elliptic:
         a = self.root_1mn
         return self.beta / a * (am + jnp.arctan((a - 1) * sn * cn / (cn * cn + a * sn * sn)))
 
-    def _phase(self, sn, cn, am, j):
-        """Φ(u) from the Jacobi functions of u (``am = φ' + jπ``: ``sin φ' = ±sn``,
-        ``cos² φ' = cn²``)."""
-        s = jnp.where(j % 2 == 0, sn, -sn)
-        _, pi = legendre_reduced(self.n, s, cn * cn, self.k2, self.mc)
-        return pi + periods(j, self.pi_complete) - self._arctan(sn, cn, am)
+    def _short_arc(self, t, sv):
+        """On a short arc (module docstring): ``m^J(t)``, ``(Φ(u0 + v) − Φ(u0))/λ`` less its
+        ``Π(n; am v)/λ``, and that integral's arguments; from ``sv = sn v`` or, for
+        ``|v| < 1e-3``, the series of ``sn(λt)/λ`` in t (DLMF 22.10.1; error below 1e-19)."""
+        m1, m2, m3 = self.m0
+        e1, e2, e3 = self.euler
+        A, B = self.lam_sq, self.k2_lam_sq
+        t_sq = t * t
+        series = t * (1 - (A + B) * t_sq / 6 + (A * A + 14 * A * B + B * B) * t_sq * t_sq / 120)
+        tiny = jnp.abs(self.lam * t) < 1e-3
+        S = jnp.where(tiny, series, jnp.where(tiny, 0, sv) / jnp.where(tiny, 1, self.lam))
+        S_sq = S * S
+        cv, dv = jnp.sqrt(1 - A * S_sq), jnp.sqrt(1 - B * S_sq)
+        D = 1 - e1 * e3 * m2 * m2 * S_sq
+        m = (
+            (m1 * cv - e1 * m2 * m3 * S * dv) / D,
+            (m2 * cv * dv + e2 * m1 * m3 * S) / D,
+            (m3 * dv - e3 * m1 * m2 * S * cv) / D,
+        )
+        rho = _sign(self.lam) * self.G * jnp.abs(e2)  # a λ / β
+        # Π's angle: Y/Q scaled by 1/g where g is large (else 1 − g q cancels in the gradient).
+        y, q = m2 * m[1] * S, m[1] * m[1] - e2 * m2 * S * m[0] * m[2]
+        large = jnp.abs(self.g) * self.G**2 > 1
+        Y = jnp.where(large, y, self.g * y)
+        Q = jnp.where(large, self.g_inverse - q, 1 - self.g * q)
+        # The amplitude's angle, Z/C (C = −(m1(t) m1 + m2(t) m2)/c_inverse).
+        relax = 1 - e1 * e3 * m2 * m2 * S_sq / (1 + dv)
+        Z = _sign(m3) / self.G * (m3 * S * relax - e3 * m1 * m2 * cv * S_sq / (1 + dv)) / D
+        Z_over_C = -Z * self.c_inverse / (m[0] * m1 + m[1] * m2)
+        turn = Z_over_C * _atanc(rho * Z_over_C)
+        arguments = S, 1 - A * S_sq, 1 - B * S_sq  # Π/λ's: σ = sn v/λ, cn² v, dn² v
+        return jnp.stack(m, axis=-1), Y / Q * _atanc(rho * Y / Q) - turn, arguments
 
     def __call__(self, t: Scalar):
         """``(m^J(t), ψ(t))``."""
-        w = self.r0 + self.lam * t
+        v = self.lam * t
+        short = jnp.abs(v) * self.short_scale <= self.short_limit
+        w = self.r0 + v
         quarters = jnp.where(self.finite, jnp.round(w / jnp.where(self.finite, self.quarter, 1)), 0)
         r = w - quarters * jnp.where(self.finite, self.quarter, 0)
-        sn, cn, dn, am, j = jacobi_shifted(self.landen, self.kc, self.p0 + quarters, r)
+        sn, cn, dn, am, j = jacobi_shifted(
+            self.landen, self.kc, jnp.where(short, 0, self.p0 + quarters), jnp.where(short, v, r)
+        )
+        # The arc's formulas see t = 0 where unused: finite values and gradients.
+        m_arc, angles, (sigma, c_sq, y) = self._short_arc(
+            jnp.where(short, t, 0), jnp.where(short, sn, 0)
+        )
+        # One Carlson run: Π(n; am v)/λ on a short arc, Π(n; am u) (reduced) otherwise.
+        _, pi = legendre_scaled(
+            jnp.where(short, sigma, jnp.where(j % 2 == 0, sn, -sn)),
+            jnp.where(short, c_sq, cn * cn),
+            jnp.where(short, y, self.mc + self.k2 * cn * cn),
+            jnp.where(short, self.lam_sq, 1),
+            jnp.where(short, self.n_lam_sq, self.n),
+            self.n_moved,
+        )
+        phase = pi + periods(j, self.pi_complete) - self._arctan(sn, cn, am) - self.phase0
         m = jnp.stack([self.a1 * cn, self.a2 * sn, self.a3 * dn], axis=-1)
-        psi = self.rate * t + self.coefficient * (self._phase(sn, cn, am, j) - self.phase0)
-        return m, psi
+        return jnp.where(short[..., None], m_arc, m), self.rate * t + jnp.where(
+            short, self.G * self.euler[1] * (pi + angles), self.coefficient * phase
+        )
+
+
+def _atanc(z: Scalar) -> Scalar:
+    """``arctan(z)/z``, with ``1 − z²/3 + z⁴/5`` for ``|z| < 1e-4`` (error below z⁶/7)."""
+    small = jnp.abs(z) < 1e-4
+    z_safe = jnp.where(small, 1, z)
+    z_sq = z * z
+    return jnp.where(small, 1 - z_sq / 3 + z_sq * z_sq / 5, jnp.arctan(z_safe) / z_safe)
 
 
 def _check_times(t: ArrayLike) -> Array:

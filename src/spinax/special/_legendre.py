@@ -14,7 +14,7 @@ import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
 from ._args import float_arrays
-from ._carlson import rf_and_rj
+from ._carlson import rc_with_difference, rf_and_rj
 
 
 def reduce_amplitude(
@@ -39,10 +39,41 @@ def legendre_reduced(n, s, c_sq, m, mc):
     ``1 − m sin²φ`` is written ``mc + m cos²φ``: accurate where both m and sin²φ → 1.
     ``s = 1, c_sq = 0`` gives the complete integrals ``(K(m), Π(n|m))`` (infinite at mc = 0).
     """
-    p = None if n is None else (1 - n) + n * c_sq
-    rf, rj = rf_and_rj(c_sq, mc + m * c_sq, jnp.ones_like(c_sq), p)
-    f = s * rf
-    return f, None if n is None else f + n / 3 * (s * s * s) * rj
+    y = mc + m * c_sq
+    if n is None:
+        return s * rf_and_rj(c_sq, y, jnp.ones_like(c_sq))[0], None
+    moved = m / jnp.where(n < -1, n, -1)
+    return legendre_scaled(s, c_sq, y, jnp.ones_like(s), n, moved)
+
+
+def legendre_scaled(sigma, c_sq, y, alpha, n_alpha, n_moved):
+    """``(F(φ|m)/λ, Π(n; φ|m)/λ)`` for ``|φ| <= π/2`` given ``σ = sin φ/λ``, ``c_sq = cos²φ``,
+    ``y = 1 − m sin²φ``, ``α = λ²``, ``n α`` and ``n' = m/n`` (used where n < −1); λ = 1 is
+    ``legendre_reduced``. Given as products, the arguments keep their derivatives where n, m and
+    λ alone do not (a free body next to equal moments: n ∝ 1/I32, λ ∝ √I32).
+
+    ``F/λ = σ R_F(c², y, 1)``, ``Π/λ = F/λ + (nα/3) σ³ R_J(c², y, 1, 1 − nα σ²)`` (DLMF
+    19.25.5, 19.25.14), with ``1 − n sin²φ`` written ``(1 − n) + n cos²φ`` for n > 0. For n < −1
+    the characteristic is first moved to n' in (−1, 0] (DLMF 19.7.9, ``c = csc²φ`` scaled out)::
+
+        Π/λ = σ R_C(x, x + σ² (α − nα)(1 − n')) − (n'α/3) σ³ R_J(c², y, 1, 1 − n'α σ²)
+
+    with ``x = c² y``: the duplication's arguments then stay within a factor 1 + m of each other,
+    where for large |n| they spread beyond what its fixed step count resolves (1.6% wrong at
+    n = −5e11).
+    """
+    sigma_sq = sigma * sigma
+    moved = n_alpha < -alpha
+    characteristic = jnp.where(moved, n_moved * alpha, n_alpha)  # (n or n') λ²
+    positive = n_alpha > 0
+    n = jnp.where(positive, n_alpha, 0) / jnp.where(positive, alpha, 1)
+    p = jnp.where(characteristic < 0, 1 - characteristic * sigma_sq, (1 - n) + n * c_sq)
+    rf, rj = rf_and_rj(c_sq, y, jnp.ones_like(c_sq), p)
+    f = sigma * rf
+    third = characteristic / 3 * (sigma_sq * sigma) * rj
+    x = c_sq * y
+    d = sigma_sq * (alpha - n_alpha) * (1 - n_moved)
+    return f, jnp.where(moved, sigma * rc_with_difference(x, x + d, d) - third, f + third)
 
 
 def _complete(n, j, m, mc):
