@@ -11,7 +11,8 @@ step size and step count passed as arrays) and must show:
 * ``| |q| − 1 | <= 1e-13`` after 10,000 steps (norm-preserving methods);
 * a ``vmap`` over bodies and one batched state (leading axis N) equal to a loop over bodies;
 * no recompilation when called again with new numeric values (inertia, torque, dt, steps);
-* one NaN body in a batch leaves the others bit for bit alone;
+* one NaN body in a batch leaves the others bit for bit alone (in the vmapped batched program,
+  so that one compilation per solver serves this and the vmap check);
 * finite gradients from the identity at rest with equal moments.
 
 Every solver class that ``spinax.solvers`` exports has a case.
@@ -35,6 +36,7 @@ from spinax import quaternion
 
 CASES = GEOMETRIC_CASES + DEM_CASES
 IDS = [case[0] for case in CASES]
+CASE_BY_NAME = {case[0]: case for case in CASES}
 PROBLEMS = ("free", "heavy_top", "driven")
 SPAN = 2.0
 # Step sizes for an order measurement: in the asymptotic range, and errors well above the
@@ -155,6 +157,13 @@ def reference(problem: str, span: float, oracle: str = "exact") -> spinax.State:
     return _dopri8(BODIES[problem], jnp.asarray(span))
 
 
+@pytest.fixture(scope="module", params=CASES, ids=IDS)
+def case(request):
+    """A battery case; module scope makes pytest run each solver's tests one after another (and
+    xdist send them to one worker), so its compilations are shared."""
+    return request.param
+
+
 def test_references_agree():
     """The two oracles agree on the free body (so either could anchor the battery)."""
     exact, dopri8 = reference("free", SPAN), reference("free", SPAN, "dopri8")
@@ -167,7 +176,6 @@ def _errors(y, ref):
 
 
 @pytest.mark.parametrize("problem", PROBLEMS)
-@pytest.mark.parametrize("case", CASES, ids=IDS)
 def test_order(case, problem):
     name, factory = case[:2]
     orders = declared(case, problem)
@@ -196,7 +204,6 @@ def test_order(case, problem):
         )
 
 
-@pytest.mark.parametrize("case", CASES, ids=IDS)
 def test_declared_order_matches_order_method(case):
     name, factory, order_q, order_omega = case[:4]
     if not (isinstance(order_q, int) and order_q == order_omega):
@@ -204,7 +211,6 @@ def test_declared_order_matches_order_method(case):
     assert factory().order(spinax.RigidBodyTerm(BODIES["free"])) == order_q
 
 
-@pytest.mark.parametrize("case", CASES, ids=IDS)
 def test_norm_preserved_over_10000_steps(case):
     name, factory, *_, norm_preserving = case[:5]
     if not norm_preserving:
@@ -226,28 +232,41 @@ def _batch_of_bodies():
     return bodies, states
 
 
-@pytest.mark.parametrize("case", CASES, ids=IDS)
+# Two groups of the three bodies (the second a permutation of the first) for the vmapped run.
+GROUPS = np.array([[0, 1, 2], [2, 0, 1]])
+
+
+@functools.cache
+def grouped_runs(name):
+    """``run_vmapped_batches`` of :data:`GROUPS` (40 steps of 0.02), clean and with body 1 of the
+    first group poisoned (its ω NaN): one compilation per solver serves the vmap and the NaN
+    test. The poisoned run is the same program on the same positions, so bitwise comparable."""
+    solver = CASE_BY_NAME[name][1]()
+    bodies, states = _batch_of_bodies()
+    stacked = jax.tree.map(lambda *leaves: jnp.stack(leaves)[GROUPS], *bodies)
+    grouped = jax.tree.map(lambda x: x[GROUPS], states)
+    poisoned = spinax.State(grouped.q, grouped.omega.at[0, 1, 0].set(jnp.nan))
+    dt, steps = jnp.asarray(0.02), jnp.asarray(40)
+    return tuple(run_vmapped_batches(solver, stacked, y, dt, steps) for y in (grouped, poisoned))
+
+
 def test_vmap_and_batched_state_equal_loop_over_bodies(case):
     """Two groups of three bodies (the second a permutation of the first) as a vmap over
     batched states, against one run per body. Equal to round-off: XLA orders the operations of
     the batched program differently (4.7e-14 after 40 steps seen for NoSquish4)."""
     solver = case[1]()
     bodies, states = _batch_of_bodies()
-    order = jnp.array([[0, 1, 2], [2, 0, 1]])
-    stacked = jax.tree.map(lambda *leaves: jnp.stack(leaves)[order], *bodies)
-    grouped = jax.tree.map(lambda x: x[order], states)
+    together, _ = grouped_runs(case[0])
     dt, steps = jnp.asarray(0.02), jnp.asarray(40)
-    together = run_vmapped_batches(solver, stacked, grouped, dt, steps)
     for i, body in enumerate(bodies):
         alone = run(solver, body, spinax.State(states.q[i], states.omega[i]), dt, steps)
-        for group, position in zip(*np.nonzero(np.asarray(order) == i), strict=True):
+        for group, position in zip(*np.nonzero(GROUPS == i), strict=True):
             np.testing.assert_allclose(together.q[group, position], alone.q, rtol=0, atol=1e-12)
             np.testing.assert_allclose(
                 together.omega[group, position], alone.omega, rtol=0, atol=1e-12
             )
 
 
-@pytest.mark.parametrize("case", CASES, ids=IDS)
 def test_no_recompilation_for_new_values(case):
     solver = case[1]()
     run(solver, BODIES["heavy_top"], STATE0, jnp.asarray(0.01), jnp.asarray(5))
@@ -279,14 +298,10 @@ def test_every_exported_solver_has_a_case():
     assert not missing, f"solvers without a battery case: {missing}"
 
 
-@pytest.mark.parametrize("case", CASES, ids=IDS)
 def test_one_nan_body_leaves_the_others_bitwise_alone(case):
-    solver = case[1]()
-    bodies, states = _batch_of_bodies()
-    body = jax.tree.map(lambda *leaves: jnp.stack(leaves), *bodies)
-    poisoned = spinax.State(states.q, states.omega.at[1, 0].set(jnp.nan))
-    dt, steps = jnp.asarray(0.02), jnp.asarray(20)
-    clean, bad = run(solver, body, states, dt, steps), run(solver, body, poisoned, dt, steps)
+    """In the batched program (under the vmap of :func:`grouped_runs`) body 1's NaN stays its
+    own: bodies 0 and 2 of the poisoned group equal the clean run's bit for bit."""
+    clean, bad = (jax.tree.map(lambda x: x[0], y) for y in grouped_runs(case[0]))
     assert bool(jnp.all(jnp.isnan(bad.omega[1])))
     for k in (0, 2):
         np.testing.assert_array_equal(bad.q[k], clean.q[k])
