@@ -1,8 +1,9 @@
 """Run by test_sharding.py in a subprocess with 4 host devices (XLA_FLAGS): ``integrate`` and
 ``fit`` on batches sharded over the devices against the same calls on one device.
 
-Prints one JSON line: for each case the largest difference from the unsharded run and the
-output's sharding (devices spanned, whether the batch axis is split).
+With ``--fit`` also the fit (test_sharding's slow tier). Prints one JSON line: for each case
+the largest difference from the unsharded run and the output's sharding (devices spanned,
+whether the batch axis is split).
 """
 
 import json
@@ -91,21 +92,22 @@ try:  # a failure is still raised for a sharded batch
 except RuntimeError as error:
     report["max_steps raised"] = "maximum number of solver steps" in str(error)
 
-# fit: recover the moments of the N bodies from their exact (noise-free) motion.
-free = spinax.RigidBody(spinax.PrincipalMoments(moments), spinax.NoTorque())
-observed = spinax.integrate(free, state0, 0.0, 2.0, saveat=saveat, **rkmk4).ys  # compiled above
-data = Observations(ts, np.moveaxis(np.asarray(observed.q), 0, 1))
-torque = spinax.BodyTorque(jnp.zeros((N, 3)))
-start = jnp.log(moments * jnp.array([[1.1, 0.95, 1.05]]))
-model = Model(PositiveMoments(start), torque, q0=q0, omega0=omega0)
-options = dict(steps=0, stages=1, polish_steps=8, progress=False, **rkmk4)
-options["stepsize_controller"] = dfx.ConstantStepSize()
-ref = fit(model, data, **options).model.inertia.diagonal()
-got = fit(jax.device_put(model, by_body), jax.device_put(data, by_body), **options)
-fitted = got.model.inertia.diagonal()
-report["fit"] = {
-    "difference": float(jnp.max(jnp.abs(fitted - ref))),
-    "recovery": float(jnp.max(jnp.abs(shape(fitted) / shape(moments) - 1))),
-    **spread(fitted),
-}
+if "--fit" in sys.argv:  # the slow tier: two fits cost two thirds of the run
+    # fit: recover the moments of the N bodies from their exact (noise-free) motion.
+    free = spinax.RigidBody(spinax.PrincipalMoments(moments), spinax.NoTorque())
+    observed = spinax.integrate(free, state0, 0.0, 2.0, saveat=saveat, **rkmk4).ys  # compiled above
+    data = Observations(ts, np.moveaxis(np.asarray(observed.q), 0, 1))
+    torque = spinax.BodyTorque(jnp.zeros((N, 3)))
+    start = jnp.log(moments * jnp.array([[1.1, 0.95, 1.05]]))
+    model = Model(PositiveMoments(start), torque, q0=q0, omega0=omega0)
+    options = dict(steps=0, stages=1, polish_steps=8, progress=False, **rkmk4)
+    options["stepsize_controller"] = dfx.ConstantStepSize()
+    ref = fit(model, data, **options).model.inertia.diagonal()
+    got = fit(jax.device_put(model, by_body), jax.device_put(data, by_body), **options)
+    fitted = got.model.inertia.diagonal()
+    report["fit"] = {
+        "difference": float(jnp.max(jnp.abs(fitted - ref))),
+        "recovery": float(jnp.max(jnp.abs(shape(fitted) / shape(moments) - 1))),
+        **spread(fitted),
+    }
 json.dump(report, sys.stdout)

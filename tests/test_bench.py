@@ -101,6 +101,7 @@ def test_largest_stable_step_of_rk4_under_damping():
     assert _stability._largest_stable(solver, body, state, products, 10.0, stable) == 2.7
 
 
+@pytest.mark.slow  # a benchmark's smoke run; the throughput one stays by default
 def test_stability_tiny(tmp_path, one_solver, monkeypatch):
     monkeypatch.setattr(_stability, "STEPS", 50)
     paths = _stability.run(tmp_path, quick=True)
@@ -118,6 +119,7 @@ def test_stability_tiny(tmp_path, one_solver, monkeypatch):
     assert gimbal["Euler XYZ, RK4 dt 0.01"] > 1e3 * gimbal["quaternion, RK4 dt 0.01"]
 
 
+@pytest.mark.slow  # a benchmark's smoke run; the throughput one stays by default
 def test_exact_path_tiny(tmp_path):
     (path,) = _exact_path.run(tmp_path, quick=True)
     text = path.read_text()
@@ -136,6 +138,7 @@ def test_main_rejects_unknown_benchmark(capsys):
     assert "invalid choice" in capsys.readouterr().err
 
 
+@pytest.mark.slow  # a benchmark's smoke run; the throughput one stays by default
 def test_compile_and_backprop_memory_reports_tiny():
     from spinax.bench._compile_memory import backprop_report, compile_report
 

@@ -39,7 +39,16 @@ def test_notebook_is_stored_executed(path):
         assert any("image/png" in o.get("data", {}) for o in outputs)
 
 
-@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
+# Re-running a notebook costs 12–18 s of compilation: the default tier re-runs the three a new
+# user meets first; the other four (stored executed, checked above) re-run in the slow tier.
+FIRST = {"quickstart", "lecture_examples", "dem_loop"}
+
+
+@pytest.mark.parametrize(
+    "path",
+    [p if p.stem in FIRST else pytest.param(p, marks=pytest.mark.slow) for p in NOTEBOOKS],
+    ids=lambda p: p.stem,
+)
 def test_notebook_runs(path, tmp_path, monkeypatch):
     monkeypatch.setenv("MPLBACKEND", "Agg")
     notebook = nbformat.read(path, as_version=4)

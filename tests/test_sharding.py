@@ -17,15 +17,23 @@ SCRIPT = Path(__file__).with_name("_sharded_run.py")
 CASES = ("RKMK4, fixed steps, torque-free", "Tsit5, adaptive, damped")
 
 
-@pytest.fixture(scope="module")
-def report():
+def _run(*options: str) -> dict:
     env = {**os.environ, "XLA_FLAGS": "--xla_force_host_platform_device_count=4"}
     env["JAX_PLATFORMS"] = "cpu"
     done = subprocess.run(
-        [sys.executable, str(SCRIPT)], env=env, capture_output=True, text=True, timeout=900
+        [sys.executable, str(SCRIPT), *options],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=900,
     )
     assert done.returncode == 0, done.stderr[-3000:]
     return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+@pytest.fixture(scope="module")
+def report():
+    return _run()
 
 
 def test_four_devices_and_a_split_input(report):
@@ -44,8 +52,9 @@ def test_integrate_still_raises_for_a_sharded_batch(report):
     assert report["max_steps raised"] is True
 
 
-def test_fit_sharded_equals_unsharded_and_stays_sharded(report):
-    result = report["fit"]
+@pytest.mark.slow
+def test_fit_sharded_equals_unsharded_and_stays_sharded():
+    result = _run("--fit")["fit"]
     assert result["difference"] <= 1e-13
     assert result["recovery"] < 1e-6  # the fit did move: moment ratios recovered from 10% off
     assert result["devices"] == 4 and result["split"], result
