@@ -147,3 +147,12 @@ def test_compile_and_backprop_memory_reports_tiny():
     rows = _table(backprop_report(steps=(100, 1000), checkpoints=10, bodies=2), "## Backprop")[1:]
     (small, large) = (float(r[2]) for r in rows)
     assert 0 < small and large <= 1.5 * small  # the bound: 10× the steps, ≤ 1.5× memory
+
+
+def test_solver_ratios_use_the_faster_baseline_measurement():
+    rows = [
+        (_throughput.BASELINE, "jax.jit", 10, 2.0, 0.1),
+        ("A", "spinax.integrate", 10, 8.0, 0.1),
+        (_throughput.BASELINE, "jax.jit, again at the end", 10, 4.0, 0.0),
+    ]
+    assert _throughput.solver_ratios(rows) == [("A", "spinax.integrate", 10, 8.0, 2.0)]

@@ -9,7 +9,8 @@ reported apart), fixed step dt = 1e-3, float64 unless a row says otherwise.
   of reading them every step); every fixed-step spinax solver through plain
   `spinax.integrate`, and inside the caller's own `jax.jit` with no compiler options, as a
   ratio to one batched plain-diffrax RK4 `diffeqsolve` (diffrax's Butcher-tableau machinery on
-  one (N, 7) array, same torque) measured in the same run.
+  one (N, 7) array, same torque) measured in the same run, before and after the solvers (the
+  faster of the two is the baseline).
 * **Peers**: the same bodies torque-free: renormalised RK4 and
   NO_SQUISH through `spinax.integrate` against the numba blocked loops (the hardware anchor),
   RK4 hand-written in plain JAX (`lax.fori_loop` on seven arrays: what XLA makes of the
@@ -106,6 +107,8 @@ def solver_rows(sizes=SOLVER_SIZES, steps: int = 200, names=None) -> list[tuple]
                 _solver_rows(rows, name, make(), body, state, steps)
                 if name == "Renormalise(RK4)":
                     _solver_rows(rows, PER_BODY, make(), per_body, state, steps)
+        wall, _ = _time(baseline)
+        _report(rows, (BASELINE, "jax.jit, again at the end", n, n * steps / wall, 0.0))
     return rows
 
 
@@ -120,8 +123,13 @@ def _solver_rows(rows, name, solver, body, state, steps) -> None:
 
 
 def solver_ratios(rows) -> list[tuple]:
-    """``(solver, how, N, rate, rate / baseline)``."""
-    base = {r[2]: r[3] for r in rows if r[0] == BASELINE}
+    """``(solver, how, N, rate, rate / baseline)``, against the faster of the baseline's two
+    measurements (before and after the solvers: one slow moment of the machine must not
+    inflate every ratio)."""
+    base = {}
+    for r in rows:
+        if r[0] == BASELINE:
+            base[r[2]] = max(base.get(r[2], 0.0), r[3])
     return [(*r[:4], r[3] / base[r[2]]) for r in rows if r[0] != BASELINE]
 
 
