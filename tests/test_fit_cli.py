@@ -7,8 +7,9 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from spinax.cli._fit_args import MODEL_NAMES
 from spinax.fit import Model, PositiveMoments, Simulation, predict
-from spinax.fit.cli import main
+from spinax.fit.cli import MODELS, main
 from spinax.io import save_trajectory
 
 MOMENTS = np.array([1.3, 2.1, 2.9])
@@ -72,3 +73,7 @@ def test_bad_file_and_bad_guess(tmp_path, trajectory, capsys):
     assert "--guess needs three moments" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         main([str(trajectory), "--model", "cube"])
+
+
+def test_the_light_parser_offers_exactly_the_models_the_fit_knows():
+    assert tuple(sorted(MODELS)) == MODEL_NAMES

@@ -68,13 +68,13 @@ def fixed_step_solvers() -> dict[str, Callable[[], dfx.AbstractSolver]]:
     return out
 
 
-def _bodies(n: int, torque=TORQUE) -> tuple[RigidBody, RigidBody, State]:
+def _bodies(n: int) -> tuple[RigidBody, RigidBody, State]:
     """``(shared, per_body, state0)``: N bodies with I = (1, 2, 3) and a constant body torque,
     the parameters given once (shape (3,), as the peers and the baseline have them) or once per
     body (shape (N, 3)); the initial state of ``spinax.scenes.free_asymmetric(n)``."""
     state0 = scenes.free_asymmetric(n).state0
     shared = RigidBody(
-        PrincipalMoments(jnp.asarray(_peers.MOMENTS)), BodyTorque(jnp.asarray(torque))
+        PrincipalMoments(jnp.asarray(_peers.MOMENTS)), BodyTorque(jnp.asarray(TORQUE))
     )
     per_body = jtu.tree_map(lambda x: jnp.broadcast_to(x, (n, 3)), shared)
     return shared, per_body, state0
@@ -156,8 +156,8 @@ def peer_rows(sizes=PEER_SIZES, budget: float = 2e6, peers=None) -> list[tuple]:
 
 def _peer_runs(n: int, steps: int, wanted) -> dict:
     """``{(implementation, method): run}`` on ``n`` free bodies over ``steps`` steps."""
-    body, _, state = _bodies(n, torque=(0.0, 0.0, 0.0))
-    body = RigidBody(body.inertia)
+    torqued, _, state = _bodies(n)
+    body = RigidBody(torqued.inertia)  # torque-free
     q0, w0 = np.asarray(state.q), np.asarray(state.omega)
 
     def spinax_run(solver):

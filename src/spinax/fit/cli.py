@@ -19,7 +19,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import quaternion
-from ..cli._fit_args import MODEL_NAMES, parser
+from ..cli._fit_args import parser
 from ..models import BodyTorque, NoTorque
 from ._data import Observations
 from ._fit import fit
@@ -28,7 +28,6 @@ from ._model import Model, predict
 from ._parameterisation import PhysicalMoments, PhysicalTensor, PositiveMoments
 
 MODELS = {"principal": PositiveMoments, "physical": PhysicalMoments, "tensor": PhysicalTensor}
-assert tuple(sorted(MODELS)) == MODEL_NAMES
 
 
 def _bodies_first(raw: dict) -> dict:
