@@ -9,13 +9,14 @@ import jax.numpy as jnp
 import mpmath
 import numpy as np
 import pytest
+import scipy.special
 from scipy.spatial.transform import Rotation
 from test_exact import _diag, _integrate, _orientation_error
 from test_solver_battery import run
 
 import spinax
 from spinax import quaternion, solvers
-from spinax.exact import free_motion, free_motion_principal
+from spinax.exact import _free, free_motion, free_motion_principal
 
 free_principal = jax.jit(free_motion_principal)
 
@@ -113,6 +114,73 @@ def test_exact_free_splitting_next_to_the_intermediate_axis():
     np.testing.assert_allclose(y.omega, w_ref[-1, 0], rtol=0, atol=1e-12)
 
 
+def test_maclaurin_series_of_sn_on_series_arcs():
+    """``sn(λt | m)/λ`` from its series at the arc's end, |λt| = SERIES_ARC: scipy's sn to
+    1e-15 relative for m from 0 to 1 (a wrong t⁹ coefficient would leave ~1e-14)."""
+    lam = 2.0
+    m = np.array([0.0, 0.3, 0.7, 0.99, 1.0])
+    for t in (_free.SERIES_ARC / lam, -_free.SERIES_ARC / lam):
+        series = _free.sn_over_lam(jnp.asarray(t), lam**2, m * lam**2)
+        sn = scipy.special.ellipj(lam * t, m)[0]
+        np.testing.assert_allclose(series, sn / lam, rtol=1e-15, atol=0)
+
+
+@pytest.mark.parametrize("t", [0.01, -0.01])
+def test_one_splitting_step_at_the_special_motions(special, t, monkeypatch):
+    """Over one step of a splitting solver every special motion is on a close series arc, so
+    the whole batch takes the short branch: with the general one replaced by NaN the values
+    still match DOP853 (angle within 1e-13), and the normal program gives the same bodies,
+    bit for bit, alongside a fast spinner that sends the batch down the general branch."""
+    moments, q0, w0, _, _ = special
+    q_ref, w_ref = _integrate(_diag(moments), q0, w0, np.array([0.0, t]))
+    step = jax.jit(free_motion_principal)
+    fast = (np.array([[1.0, 2.0, 3.0]]), Q0[None], np.array([[300.0, 1.0, 2.0]]))
+    mixed = step(*(np.concatenate(pair) for pair in zip((moments, q0, w0), fast, strict=True)), t)
+    alone = step(moments, q0, w0, t)
+    for together, by_itself in zip(mixed, alone, strict=True):
+        np.testing.assert_array_equal(together[:-1], by_itself)
+
+    def nan(self, t, *flags):
+        return jnp.stack(self.m0, axis=-1) * jnp.nan, self.G * jnp.nan
+
+    monkeypatch.setattr(_free._Elliptic, "_anywhere", nan)
+    q, w = jax.jit(lambda *args: free_motion_principal(*args))(moments, q0, w0, t)
+    assert 2 * _orientation_error(q, q_ref[-1]).max() < 1e-13
+    np.testing.assert_allclose(w, w_ref[-1], rtol=0, atol=1e-13)
+
+
+def test_short_arc_across_its_branch_cut_next_to_equal_moments(monkeypatch):
+    """Moments 1e-6 and 1e-8 apart, ω almost along the intermediate of the nearly equal pair:
+    the slow body-frame motion stays on a series arc for hundreds of seconds while the
+    amplitude's arctangent crosses its branch cut (ψ then moves by π: 2.8 rad off without
+    the branch from Simpson's rule). Angle within 1e-12 of DOP853, and wrong without it."""
+    rows = [
+        ((1.0, 1.0 + 1e-6, 0.3), (3e-7, 1e-2, -3e-7), 450.0),
+        ((1.0, 1.0 + 1e-8, 0.3), (3e-8, 1e-2, -3e-8), 450.0),
+        ((2.0, 2.0 + 2e-6, 0.6), (3e-7, 1e-2, -3e-7), 900.0),
+        ((1.0, 1.0 + 1e-6, 0.3), (3e-6, 1e-1, -3e-6), 45.0),
+    ]
+    moments, w0, t = (np.array(c, dtype=float) for c in zip(*rows, strict=True))
+    q0 = np.broadcast_to(Q0, (len(t), 4))
+    references = [
+        _integrate(_diag(moments[i : i + 1]), Q0[None], w0[i : i + 1], np.array([0.0, t[i]]))
+        for i in range(len(t))
+    ]
+    q_ref = np.stack([q[-1, 0] for q, _ in references])
+    w_ref = np.stack([w[-1, 0] for _, w in references])
+    flow = jax.vmap(free_motion_principal)
+    q, w = jax.jit(flow)(moments, q0, w0, t)
+    assert 2 * _orientation_error(q, q_ref).max() < 1e-12
+    np.testing.assert_allclose(w, w_ref, rtol=0, atol=1e-12)
+
+    def principal_branch(self, t, pi, angles, m3_t, principal):
+        return self.rate * t + self.G * self.euler[1] * (pi + angles)
+
+    monkeypatch.setattr(_free._Elliptic, "_precession", principal_branch)
+    q, _ = jax.jit(lambda *args: flow(*args))(moments, q0, w0, t)
+    assert np.all(2 * _orientation_error(q, q_ref) > 1)
+
+
 # --- derivatives of the true flow ---
 
 GRADIENT_CASES = [  # (moments, ω0, t)
@@ -130,6 +198,19 @@ GRADIENT_CASES = [  # (moments, ω0, t)
     ((2.0, 2.0 + 1e-12, 2.0 + 2e-12), (0.3, -1.0, 0.7), 2.0),  # three moments 1e-12 apart
     ((1.0, 1.0, 2.0), (0.3, -1.0, 1e-12), 2.0),  # a top 1e-12 off its plane of equal moments
     ((1.0, 1.0 + 1e-12, 2.0), (0.3, -1.0, 1e-12), 1.0),  # nearly equal moments, short arc
+    # Nearly equal moments past the principal bound (λt ≈ 2e-6, 9e-7; 2e-5 and 3e-5 off before
+    # the series arcs took them), and one whose short-arc arctangent crosses its branch cut.
+    ((1.0, 1.0 + 1e-12, 2.0), (0.3, -1.0, 1e-12), 3.0),
+    ((3.0, 9.0, 9.0 + 1e-12), (2e-13, 0.6, -0.8), 2.0),
+    ((1.0, 1.0 + 1e-9, 2.0), (0.3, -1.0, 1e-9), 3.0),
+    ((1.0, 1.0 + 1e-6, 0.3), (3e-7, 0.1, -3e-7), 45.0),
+    # One splitting step: the series arcs (_on_series_arcs).
+    ((1.0, 2.0, 3.0), (0.3, 0.5, 1.2), 0.01),
+    ((1.0, 1.0 + 1e-12, 2.0), (0.3, -1.0, 1e-12), 0.01),
+    ((1.0, 2.5, 3.0), (1.0, 0.3, 1.0), 0.01),
+    ((1.0, 2.0, 3.0), (1e-12, 2.0, -1e-12), 0.01),
+    ((2.0, 2.0, 2.0 + 1e-12), (0.3, -1.0, 0.7), 0.01),
+    ((2.5, 0.8, 1.7), (0.6, 1e-16, -0.9), -0.01),
 ]
 
 
@@ -191,24 +272,6 @@ def test_jacfwd_grad_and_jvp_match_central_differences_of_the_reference(central_
     direction = np.random.default_rng(3).normal(size=(len(t), 6))
     _, tangent = _directional(moments, w0, t, direction[:, :3], direction[:, 3:])
     assert np.all(np.abs(tangent - np.einsum("nkj,nj->nk", fd, direction)) <= 6e-6 * scale[:, 0])
-
-
-@pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="open: nearly equal moments past the short arc")
-def test_moment_gradient_of_nearly_equal_moments_past_the_short_arc():
-    """Known defect, left open: two moments 1e-12 apart, once |λ t| leaves the short arc of the
-    addition theorems (here λt ≈ 2e-6 and 9e-7), take the reduced-amplitude formulas, whose
-    parameters (n ∝ 1/I32, k²) have derivatives ~1e12–1e25 in the moments that must cancel:
-    the moment gradient is off by ~3e-5 of the Jacobian's largest entry (values stay exact)."""
-    cases = [
-        ((1.0, 1.0 + 1e-12, 2.0), (0.3, -1.0, 1e-12), 3.0),
-        ((3.0, 9.0, 9.0 + 1e-12), (2e-13, 0.6, -0.8), 2.0),
-    ]
-    moments, w0, t, fd = _reference_jacobian(cases)
-    dI, dw = _jacobian(moments, w0, t)
-    jacobian = np.concatenate([np.asarray(dI), np.asarray(dw)], axis=-1)
-    scale = np.abs(fd).max(axis=(1, 2), keepdims=True)
-    assert np.all(np.abs(jacobian - fd) <= 1e-6 * scale)
 
 
 # --- float32 ---

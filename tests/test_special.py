@@ -10,6 +10,7 @@ import scipy.integrate
 import scipy.special as sp
 
 from spinax import special
+from spinax.special._carlson import rf_and_rj
 
 ellipj = jax.jit(special.ellipj)
 ellipk = jax.jit(special.ellipk)
@@ -228,3 +229,13 @@ def test_float32(rng):
 def test_integer_arguments_become_float(fn):
     args = (1, 2, 3)[: 3 if fn is special.elliprf else 2]
     assert jnp.issubdtype(fn(*args).dtype, jnp.floating)
+
+
+def test_carlson_with_few_duplications_for_close_arguments(rng):
+    """``rf_and_rj(..., steps=2)`` (the exact flow's series arcs) for arguments within 1.6e-2
+    of their common scale, which runs R_C by its series: scipy's values to 1e-15."""
+    scale = rng.uniform(0.1, 10.0, 400)
+    x, y, z, p = (scale * (1 + rng.uniform(-1.6e-2, 1.6e-2, 400)) for _ in range(4))
+    rf, rj = rf_and_rj(x, y, z, p, steps=2)
+    np.testing.assert_allclose(rf, sp.elliprf(x, y, z), rtol=1e-15, atol=0)
+    np.testing.assert_allclose(rj, sp.elliprj(x, y, z, p), rtol=1e-15, atol=0)

@@ -52,7 +52,7 @@ on the principal branch; beyond it the difference of the two Φ loses at most ab
 ε |Φ(u0)| G I31/(λ I1 I3), within a few times the input-rounding floor ε |ω| t. On the arc
 everything is written in products that stay finite and smooth as moments become equal (k², n
 and λ alone have derivatives up to ~1e25 there, which the closed form's autodiff would have
-to cancel): with ``S = sn(λt)/λ`` (its Maclaurin series in t for |λt| < 1e-3),
+to cancel): with ``S = sn(λt)/λ`` (its Maclaurin series in t for |λt| <= 0.03),
 ``cn v = √(1 − λ² S²)``, ``dn v = √(1 − k²λ² S²)`` and the Euler coefficients
 ``e = (I32/(I2 I3), I31/(I1 I3), I21/(I1 I2))`` (ṁ = (−e1 m2 m3, e2 m3 m1, −e3 m1 m2))::
 
@@ -63,6 +63,17 @@ to cancel): with ``S = sn(λt)/λ`` (its Maclaurin series in t for |λt| < 1e-3)
 nλ² = −I21 Δ1/(I1² I2), k²/n = Δ3 I1/(Δ1 I3), and both arctangents as (y/x) atanc(ρ y/x)
 with ρ = aλ/β = sgn(λ) G |I31|/(I1 I3).
 
+Series arcs. Where also the arguments of Π/λ's Carlson integrals, ``1 − λ²S²``,
+``1 − k²λ²S²``, 1 and ``1 − nλ²S²``, lie within ``CLOSE_SPREAD`` of 1, two duplications finish
+them. Every body of a splitting step is on such an arc (|λh| ≲ 1e-2), and a batch entirely on
+them skips, by one ``lax.cond``, what only the long branch needs: a Carlson run on three
+arguments per body, the AGM and the Jacobi functions (ExactFreeSplitting's step ~5× cheaper).
+Next to equal moments b, c (|n| >= SLOW_N: λ → 0, a → ∞) a series arc stays short past the
+principal bound; its arctangents may then cross their branch cuts, which moves ψ by a multiple
+of π, and the multiple comes from Simpson's rule on ψ̇ (``_precession``). That keeps such bodies
+off the reduced-amplitude formulas, whose moment derivatives lose ~2e-17 over the moments'
+relative gap, while |λt| <= SERIES_ARC (t <= 4e4 for moments 1e-12 apart and |ω| ≈ 1).
+
 Accuracy wherever ω lies: the Jacobi functions are evaluated at ``u = p K + r`` with |r| <= K/2
 (``jacobi_shifted``), and the initial point from the components of m rather than from φ0, so
 that cn and dn keep their relative digits next to the intermediate axis (where k² → 1 and the
@@ -70,6 +81,8 @@ closed form would otherwise lose all of them, e.g. 1.3 rad at 1e-16 off the axis
 separatrix (mc = 0) the hyperbolic forms carry their first-order dependence on mc, so the
 derivatives across it are right.
 """
+
+from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -87,6 +100,15 @@ Scalar = Float[Array, "*batch"]
 # Relative distance |m_⊥|/|m| from a principal axis below which derivatives are the steady
 # rotation's: their error O(δ) and the closed form's own, O(1e-16/δ), cross near 1e-8.
 NEAR_AXIS = 1e-8
+# Short arcs with |λt| <= SERIES_ARC take sn(λt)/λ from its series; where also the Carlson
+# arguments of Π/λ lie within CLOSE_SPREAD of 1, CLOSE_STEPS duplications leave the Taylor
+# series' error below (1.6e-2/16)⁶ ≈ 1e-18 (rf_and_rj).
+SERIES_ARC = 0.03
+CLOSE_SPREAD = 1.6e-2
+CLOSE_STEPS = 2
+# Next to equal moments b, c (|n| >= SLOW_N, λ → 0) series arcs stay short past the bound
+# that keeps the arctangents principal (their branch from Simpson's rule, _precession).
+SLOW_N = 1e4
 
 
 def _sqrt(x: Scalar) -> Scalar:
@@ -183,13 +205,6 @@ class _Elliptic:
         self.k2 = jnp.where(k2 < 0.5, k2, 1 - mc)
         self.mc = jnp.where(k2 < 0.5, 1 - k2, mc)
         self.lam = _sign(m1) * _sign(m3) * _sign(I31) * _sqrt(d1 * I32 / (I1 * I2 * I3))
-        # Initial point from the components (not from its amplitude φ0 = atan2(sn0, cn0), whose
-        # cosine loses its relative digits near ±π/2, next to the intermediate axis).
-        x, y = jnp.abs(m1) * self.a2, m2 * jnp.abs(self.a1)
-        polar = (x == 0) & (y == 0)  # rotation about axis 3, where φ0 = 0
-        h = jnp.hypot(jnp.where(polar, 1, x), y)  # scaled: x², y² may underflow in float32
-        sn0, cn0 = jnp.where(polar, 0, y / h), jnp.where(polar, 1, x / h)
-        dn0 = jnp.sqrt(self.mc + self.k2 * cn0 * cn0)
         # The short arc's constants, as products that keep their derivatives where k², n and λ
         # alone do not (module docstring): λ², k²λ², nλ², n' = k²/n, the Euler coefficients.
         self.m0 = m1, m2, m3
@@ -208,14 +223,35 @@ class _Elliptic:
         self.root_1mn = jnp.sqrt(I2 * I31 / (I1 * I32))
         self.beta = jnp.abs(self.a3) / G
         self.rate = G / I3
+        self.d3 = d3
         self.coefficient = G * I31 / (self.lam * I1 * I3)
-        self.kc = _sqrt(self.mc)
-        # One Carlson run gives F(φ0) and Π(n; φ0) (|φ0| <= π/2, no continuation), the complete
-        # K and Π(n|k²) for the continuation, and F(χ0) at the complementary amplitude
-        # (tan χ0 = cn0/(k' sn0): F(φ0) = sgn(φ0) (K − F(χ0)), DLMF 19.7.8) — stand-ins where
-        # mc = 0 (the separatrix: K = ∞, and am u never leaves (−π/2, π/2)).
+        n_abs = jnp.abs(self.n)
+        # A short arc: |v| a max(β (1 + |n|), |n|) <= β (1 + |n|) (module docstring).
+        self.short_scale = self.root_1mn * jnp.maximum(self.beta * (1 + n_abs), n_abs)
+        self.short_limit = self.beta * (1 + n_abs)
+        # The Carlson characteristic of Π/λ on a short arc (legendre_scaled: n or n' times λ²).
+        self.characteristic = jnp.where(
+            self.n_lam_sq < -self.lam_sq, self.n_moved * self.lam_sq, self.n_lam_sq
+        )
+
+    def _long_arc_constants(self):
+        """What only the reduced-amplitude branch needs: the AGM data, the complete integrals,
+        the initial point ``u0 = p0 K + r0`` and the phase ``Φ(u0)``.
+
+        One Carlson run gives F(φ0) and Π(n; φ0) (|φ0| <= π/2, no continuation), the complete
+        K and Π(n|k²) for the continuation, and F(χ0) at the complementary amplitude
+        (tan χ0 = cn0/(k' sn0): F(φ0) = sgn(φ0) (K − F(χ0)), DLMF 19.7.8) — stand-ins where
+        mc = 0 (the separatrix: K = ∞, and am u never leaves (−π/2, π/2)). The initial point
+        comes from the components, not from its amplitude φ0 = atan2(sn0, cn0), whose cosine
+        loses its relative digits near ±π/2, next to the intermediate axis.
+        """
+        m1, m2, _ = self.m0
+        x, y = jnp.abs(m1) * self.a2, m2 * jnp.abs(self.a1)
+        polar = (x == 0) & (y == 0)  # rotation about axis 3, where φ0 = 0
+        h = jnp.hypot(jnp.where(polar, 1, x), y)  # scaled: x², y² may underflow in float32
+        sn0, cn0 = jnp.where(polar, 0, y / h), jnp.where(polar, 1, x / h)
+        dn0 = jnp.sqrt(self.mc + self.k2 * cn0 * cn0)
         finite = self.mc > 0
-        self.finite = finite
         ones, zeros = jnp.ones_like(sn0), jnp.zeros_like(sn0)
         k2, mc = jnp.where(finite, self.k2, 0), jnp.where(finite, self.mc, 1)
         dn0_safe = jnp.where(finite, dn0, 1)
@@ -226,18 +262,18 @@ class _Elliptic:
             jnp.stack([self.k2, k2, k2]),
             jnp.stack([self.mc, mc, mc]),
         )
-        self.quarter, self.pi_complete = f[1], pi[1]
         # u0 = p0 K + r0 with the smaller remainder (the shifted Jacobi functions need |r| small).
         shift = finite & (f[2] < jnp.abs(f[0]))
         side = _sign(sn0)
-        self.p0 = jnp.where(shift, side, 0)
-        self.r0 = jnp.where(shift, -side * f[2], f[0])
-        self.phase0 = pi[0] - self._arctan(sn0, cn0, jnp.arctan2(sn0, cn0))
-        self.landen = landen(self.k2, self.mc)
-        # A short arc: |v| a max(β (1 + |n|), |n|) <= β (1 + |n|) (module docstring).
-        n_abs = jnp.abs(self.n)
-        self.short_scale = self.root_1mn * jnp.maximum(self.beta * (1 + n_abs), n_abs)
-        self.short_limit = self.beta * (1 + n_abs)
+        return _LongArc(
+            landen=landen(self.k2, self.mc),
+            finite=finite,
+            quarter=f[1],
+            pi_complete=pi[1],
+            p0=jnp.where(shift, side, 0),
+            r0=jnp.where(shift, -side * f[2], f[0]),
+            phase0=pi[0] - self._arctan(sn0, cn0, jnp.arctan2(sn0, cn0)),
+        )
 
     def _arctan(self, sn, cn, am):
         """``(β/a) arctan(a tan φ)``, continuous in φ = am:
@@ -245,24 +281,27 @@ class _Elliptic:
         a = self.root_1mn
         return self.beta / a * (am + jnp.arctan((a - 1) * sn * cn / (cn * cn + a * sn * sn)))
 
-    def _short_arc(self, t, sv):
-        """On a short arc (module docstring): ``m^J(t)``, ``(Φ(u0 + v) − Φ(u0))/λ`` less its
-        ``Π(n; am v)/λ``, and that integral's arguments; from ``sv = sn v`` or, for
-        ``|v| < 1e-3``, the series of ``sn(λt)/λ`` in t (DLMF 22.10.1; error below 1e-19)."""
+    def _m3(self, S):
+        """``m3(t)`` on a short arc from ``S = sn(λt)/λ`` (the third of ``_short_arc``'s m)."""
+        m1, m2, m3 = self.m0
+        e1, _, e3 = self.euler
+        S_sq = S * S
+        cv, dv = jnp.sqrt(1 - self.lam_sq * S_sq), jnp.sqrt(1 - self.k2_lam_sq * S_sq)
+        return (m3 * dv - e3 * m1 * m2 * S * cv) / (1 - e1 * e3 * m2 * m2 * S_sq)
+
+    def _short_arc(self, S):
+        """On a short arc (module docstring), from ``S = sn(λt)/λ``: ``m^J(t)``,
+        ``(Φ(u0 + v) − Φ(u0))/λ`` less its ``Π(n; am v)/λ``, and that integral's arguments."""
         m1, m2, m3 = self.m0
         e1, e2, e3 = self.euler
         A, B = self.lam_sq, self.k2_lam_sq
-        t_sq = t * t
-        series = t * (1 - (A + B) * t_sq / 6 + (A * A + 14 * A * B + B * B) * t_sq * t_sq / 120)
-        tiny = jnp.abs(self.lam * t) < 1e-3
-        S = jnp.where(tiny, series, jnp.where(tiny, 0, sv) / jnp.where(tiny, 1, self.lam))
         S_sq = S * S
         cv, dv = jnp.sqrt(1 - A * S_sq), jnp.sqrt(1 - B * S_sq)
         D = 1 - e1 * e3 * m2 * m2 * S_sq
         m = (
             (m1 * cv - e1 * m2 * m3 * S * dv) / D,
             (m2 * cv * dv + e2 * m1 * m3 * S) / D,
-            (m3 * dv - e3 * m1 * m2 * S * cv) / D,
+            self._m3(S),
         )
         rho = _sign(self.lam) * self.G * jnp.abs(e2)  # a λ / β
         # Π's angle: Y/Q scaled by 1/g where g is large (else 1 − g q cancels in the gradient).
@@ -278,20 +317,36 @@ class _Elliptic:
         arguments = S, 1 - A * S_sq, 1 - B * S_sq  # Π/λ's: σ = sn v/λ, cn² v, dn² v
         return jnp.stack(m, axis=-1), Y / Q * _atanc(rho * Y / Q) - turn, arguments
 
-    def __call__(self, t: Scalar):
-        """``(m^J(t), ψ(t))``."""
+    def _on_series_arcs(self, t: Scalar, principal: Scalar):
+        """``(m^J(t), ψ(t))`` where every body is on a short arc with ``|λt| <= SERIES_ARC``
+        and Carlson arguments within ``CLOSE_SPREAD`` of 1: no Jacobi functions, no elliptic
+        constants of the long branch, and Π/λ from ``CLOSE_STEPS`` duplications."""
+        S = sn_over_lam(t, self.lam_sq, self.k2_lam_sq)
+        m_arc, angles, (sigma, c_sq, y) = self._short_arc(S)
+        _, pi = legendre_scaled(
+            sigma, c_sq, y, self.lam_sq, self.n_lam_sq, self.n_moved, steps=CLOSE_STEPS
+        )
+        return m_arc, self._precession(t, pi, angles, m_arc[..., 2], principal)
+
+    def _anywhere(self, t: Scalar, principal: Scalar, short: Scalar, series: Scalar):
+        """``(m^J(t), ψ(t))`` for every body: the short arc where ``short``, else the reduced
+        amplitude ``u = p K + r`` with Π continued quasi-periodically."""
+        c = self._long_arc_constants()
         v = self.lam * t
-        short = jnp.abs(v) * self.short_scale <= self.short_limit
-        w = self.r0 + v
-        quarters = jnp.where(self.finite, jnp.round(w / jnp.where(self.finite, self.quarter, 1)), 0)
-        r = w - quarters * jnp.where(self.finite, self.quarter, 0)
+        w = c.r0 + v
+        quarters = jnp.where(c.finite, jnp.round(w / jnp.where(c.finite, c.quarter, 1)), 0)
+        r = w - quarters * jnp.where(c.finite, c.quarter, 0)
         sn, cn, dn, am, j = jacobi_shifted(
-            self.landen, self.kc, jnp.where(short, 0, self.p0 + quarters), jnp.where(short, v, r)
+            c.landen, _sqrt(self.mc), jnp.where(short, 0, c.p0 + quarters), jnp.where(short, v, r)
         )
         # The arc's formulas see t = 0 where unused: finite values and gradients.
-        m_arc, angles, (sigma, c_sq, y) = self._short_arc(
-            jnp.where(short, t, 0), jnp.where(short, sn, 0)
+        t_arc = jnp.where(short, t, 0)
+        S = jnp.where(
+            series,
+            sn_over_lam(t_arc, self.lam_sq, self.k2_lam_sq),
+            jnp.where(series | ~short, 0, sn) / jnp.where(series, 1, self.lam),
         )
+        m_arc, angles, (sigma, c_sq, y) = self._short_arc(S)
         # One Carlson run: Π(n; am v)/λ on a short arc, Π(n; am u) (reduced) otherwise.
         _, pi = legendre_scaled(
             jnp.where(short, sigma, jnp.where(j % 2 == 0, sn, -sn)),
@@ -301,11 +356,80 @@ class _Elliptic:
             jnp.where(short, self.n_lam_sq, self.n),
             self.n_moved,
         )
-        phase = pi + periods(j, self.pi_complete) - self._arctan(sn, cn, am) - self.phase0
+        phase = pi + periods(j, c.pi_complete) - self._arctan(sn, cn, am) - c.phase0
         m = jnp.stack([self.a1 * cn, self.a2 * sn, self.a3 * dn], axis=-1)
-        return jnp.where(short[..., None], m_arc, m), self.rate * t + jnp.where(
-            short, self.G * self.euler[1] * (pi + angles), self.coefficient * phase
+        psi_arc = self._precession(t_arc, pi, angles, m_arc[..., 2], principal | ~short)
+        return jnp.where(short[..., None], m_arc, m), jnp.where(
+            short, psi_arc, self.rate * t + self.coefficient * phase
         )
+
+    def arcs(self, t: Scalar) -> tuple[Scalar, Scalar, Scalar, Scalar]:
+        """Per body: within the bound that keeps the short arc's arctangents on their principal
+        branch; on a short arc (that, or a series arc next to equal moments b, c); also
+        ``|λt| <= SERIES_ARC``; also Carlson arguments of Π/λ within ``CLOSE_SPREAD`` of 1
+        (``_on_series_arcs`` applies: ``S² <= t²``)."""
+        v = jnp.abs(self.lam * t)
+        principal = v * self.short_scale <= self.short_limit
+        short = principal | ((v <= SERIES_ARC) & (jnp.abs(self.n) >= SLOW_N))
+        series = short & (v <= SERIES_ARC)
+        largest = jnp.maximum(
+            jnp.maximum(self.lam_sq, self.k2_lam_sq), jnp.abs(self.characteristic)
+        )
+        return principal, short, series, series & (t * t * largest <= CLOSE_SPREAD)
+
+    def _precession(self, t: Scalar, pi: Scalar, angles: Scalar, m3_t: Scalar, principal):
+        """ψ(t) on a short arc, ``G/I3 t + G e2 (Π/λ + angles)``. Past the principal bound an
+        arctangent may have crossed its branch cut, which moves ψ by a multiple of π: the
+        multiple comes from Simpson's rule on ``ψ̇ = G/I3 − Δ3/(G I3 (1 + |m3|/G))`` at 0, t/2
+        and t (its error ~|ψ| v⁴/2880 on a series arc, far below π/2)."""
+        psi = self.rate * t + self.G * self.euler[1] * (pi + angles)
+        m3_half = self._m3(sn_over_lam(t / 2, self.lam_sq, self.k2_lam_sq))
+
+        def rate(m3):
+            return self.rate * (1 - self.d3 / (self.G * (self.G + jnp.abs(m3))))
+
+        simpson = t / 6 * (rate(self.m0[2]) + 4 * rate(m3_half) + rate(m3_t))
+        return psi + jnp.where(principal, 0, jnp.round((simpson - psi) / jnp.pi)) * jnp.pi
+
+    def __call__(self, t: Scalar):
+        """``(m^J(t), ψ(t))``. Bodies on close series arcs (every body of a splitting step)
+        take ``_on_series_arcs``, computed outside the ``lax.cond`` that skips the long
+        branch when the whole batch is on them: a body's result never depends on which branch
+        its batch took, bit for bit (under ``vmap`` over times both branches run)."""
+        principal, short, series, close = self.arcs(t)
+        m_close, psi_close = self._on_series_arcs(jnp.where(close, t, 0), principal | ~close)
+        m, psi = jax.lax.cond(
+            jnp.all(close),
+            lambda: (jnp.zeros_like(m_close), jnp.zeros_like(psi_close)),
+            lambda: self._anywhere(t, principal, short, series),
+        )
+        return jnp.where(close[..., None], m_close, m), jnp.where(close, psi_close, psi)
+
+
+class _LongArc(NamedTuple):
+    """The reduced-amplitude branch's constants (``_Elliptic._long_arc_constants``)."""
+
+    landen: tuple
+    finite: Array
+    quarter: Array
+    pi_complete: Array
+    p0: Array
+    r0: Array
+    phase0: Array
+
+
+def sn_over_lam(t: Scalar, lam_sq: Scalar, k2_lam_sq: Scalar) -> Scalar:
+    """``sn(λt | k²)/λ`` by its Maclaurin series in t through t⁹, in ``A = λ²`` and ``B = k²λ²``
+    only (DLMF 22.10.1; the t⁹ coefficient ``1 + 1228m + 5478m² + 1228m³ + m⁴`` from the same
+    recurrence): for ``|λt| <= SERIES_ARC`` and ``k² <= 1`` the next term is below 1e-17 of it."""
+    A, B = lam_sq, k2_lam_sq
+    AB = A * B
+    x = t * t
+    c3 = (A + B) / 6
+    c5 = (A * A + 14 * AB + B * B) / 120
+    c7 = (A + B) * (A * A + 134 * AB + B * B) / 5040
+    c9 = (A**4 + B**4 + 1228 * AB * (A * A + B * B) + 5478 * AB * AB) / 362880
+    return t * (1 - x * (c3 - x * (c5 - x * (c7 - x * c9))))
 
 
 def _atanc(z: Scalar) -> Scalar:

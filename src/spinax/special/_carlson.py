@@ -30,6 +30,11 @@ def _root(x: Float[Array, "*batch"]) -> Float[Array, "*batch"]:
     return jnp.where(positive, jnp.sqrt(jnp.where(positive, x, 1)), 0)
 
 
+def _rc_series(e: Float[Array, "*batch"]) -> Float[Array, "*batch"]:
+    """``√x R_C(x, x(1 + e))``: ``1 − e/3 + e²/5 − e³/7 + e⁴/9`` (error below e⁵/11)."""
+    return 1 + e * (-1 / 3 + e * (1 / 5 + e * (-1 / 7 + e / 9)))
+
+
 def rc_with_difference(
     x: Float[Array, "*batch"], y: Float[Array, "*batch"], d: Float[Array, "*batch"]
 ) -> Float[Array, "*batch"]:
@@ -49,7 +54,7 @@ def rc_with_difference(
     rising = jnp.arctan2(root, root_x) / root
     falling = jnp.log((root_x + root) / jnp.sqrt(y)) / root
     e = d / x_safe
-    series = (1 + e * (-1 / 3 + e * (1 / 5 + e * (-1 / 7 + e / 9)))) / jnp.sqrt(x_safe)
+    series = _rc_series(e) / jnp.sqrt(x_safe)
     return jnp.where(small, series, jnp.where(d_safe > 0, rising, falling))
 
 
@@ -92,6 +97,7 @@ def rf_and_rj(
     y: Float[Array, "*batch"],
     z: Float[Array, "*batch"],
     p: Float[Array, "*batch"] | None = None,
+    steps: int = STEPS,
 ) -> tuple[Float[Array, "*batch"], Float[Array, "*batch"] | None]:
     """``R_F(x, y, z)`` and (when ``p`` is given) ``R_J(x, y, z, p)`` from one duplication run.
 
@@ -100,6 +106,10 @@ def rf_and_rj(
     ``d_k = (√p + √x)(√p + √y)(√p + √z)``, ``e_k = 4^(−3k) δ/d_k²``, ``δ = (p − x)(p − y)(p − z)``
     (Carlson 1995, Algorithms 2 and 3). Sharing the run halves the square roots of the Legendre
     third-kind integral, which needs both.
+
+    ``steps`` below ``STEPS`` is for arguments known to lie within a relative spread r of each
+    other with ``(r 4^-steps)⁶`` at round-off (then ``|e_k| < r³ 4^-3k`` too, and R_C is its
+    series): e.g. r <= 1.6e-2 and 2 steps, series error below 1e-17.
     """
     mean_f0 = (x + y + z) / 3
     with_j = p is not None
@@ -117,20 +127,21 @@ def rf_and_rj(
             rp = jnp.sqrt(pk)
             d = (rp + rx) * (rp + ry) * (rp + rz)
             e = power**3 * delta / (d * d)
-            total = total + power * rc_with_difference(jnp.ones_like(e), 1 + e, e) / d
+            rc = _rc_series(e) if steps < STEPS else rc_with_difference(jnp.ones_like(e), 1 + e, e)
+            total = total + power * rc / d
         shrink = [(v + lam) / 4 for v in (xk, yk, zk, pk, mean_f, mean_j)]
         return (*shrink, total, power / 4), None
 
     start = (x, y, z, p, mean_f0, mean_j0, jnp.zeros_like(x), jnp.ones_like(x))
-    (_, _, _, _, mean_f, mean_j, total, _), _ = jax.lax.scan(step, start, length=STEPS)
-    # Deviations from the mean, scaled by 4^-STEPS exactly as the arguments shrank.
-    scale_f = 4.0**-STEPS / mean_f
+    (_, _, _, _, mean_f, mean_j, total, _), _ = jax.lax.scan(step, start, length=steps)
+    # Deviations from the mean, scaled by 4^-steps exactly as the arguments shrank.
+    scale_f = 4.0**-steps / mean_f
     rf = _series_rf((mean_f0 - x) * scale_f, (mean_f0 - y) * scale_f) / jnp.sqrt(mean_f)
     if not with_j:
         return rf, None
-    scale_j = 4.0**-STEPS / mean_j
+    scale_j = 4.0**-steps / mean_j
     series = _series_rj((mean_j0 - x) * scale_j, (mean_j0 - y) * scale_j, (mean_j0 - z) * scale_j)
-    rj = 4.0**-STEPS * series / (mean_j * jnp.sqrt(mean_j)) + 6 * total
+    rj = 4.0**-steps * series / (mean_j * jnp.sqrt(mean_j)) + 6 * total
     return rf, rj
 
 

@@ -14,7 +14,7 @@ import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
 from ._args import float_arrays
-from ._carlson import rc_with_difference, rf_and_rj
+from ._carlson import STEPS, rc_with_difference, rf_and_rj
 
 
 def reduce_amplitude(
@@ -46,7 +46,7 @@ def legendre_reduced(n, s, c_sq, m, mc):
     return legendre_scaled(s, c_sq, y, jnp.ones_like(s), n, moved)
 
 
-def legendre_scaled(sigma, c_sq, y, alpha, n_alpha, n_moved):
+def legendre_scaled(sigma, c_sq, y, alpha, n_alpha, n_moved, steps=STEPS):
     """``(F(φ|m)/λ, Π(n; φ|m)/λ)`` for ``|φ| <= π/2`` given ``σ = sin φ/λ``, ``c_sq = cos²φ``,
     ``y = 1 − m sin²φ``, ``α = λ²``, ``n α`` and ``n' = m/n`` (used where n < −1); λ = 1 is
     ``legendre_reduced``. Given as products, the arguments keep their derivatives where n, m and
@@ -60,7 +60,7 @@ def legendre_scaled(sigma, c_sq, y, alpha, n_alpha, n_moved):
 
     with ``x = c² y``: the duplication's arguments then stay within a factor 1 + m of each other,
     where for large |n| they spread beyond what its fixed step count resolves (1.6% wrong at
-    n = −5e11).
+    n = −5e11). ``steps``: the duplications of ``rf_and_rj`` (fewer only for close arguments).
     """
     sigma_sq = sigma * sigma
     moved = n_alpha < -alpha
@@ -68,7 +68,7 @@ def legendre_scaled(sigma, c_sq, y, alpha, n_alpha, n_moved):
     positive = n_alpha > 0
     n = jnp.where(positive, n_alpha, 0) / jnp.where(positive, alpha, 1)
     p = jnp.where(characteristic < 0, 1 - characteristic * sigma_sq, (1 - n) + n * c_sq)
-    rf, rj = rf_and_rj(c_sq, y, jnp.ones_like(c_sq), p)
+    rf, rj = rf_and_rj(c_sq, y, jnp.ones_like(c_sq), p, steps)
     f = sigma * rf
     third = characteristic / 3 * (sigma_sq * sigma) * rj
     x = c_sq * y
