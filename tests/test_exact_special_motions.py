@@ -125,60 +125,50 @@ def test_maclaurin_series_of_sn_on_series_arcs():
         np.testing.assert_allclose(series, sn / lam, rtol=1e-15, atol=0)
 
 
-@pytest.mark.parametrize("t", [0.01, -0.01])
-def test_one_splitting_step_at_the_special_motions(special, t, monkeypatch):
-    """Over one step of a splitting solver every special motion is on a close series arc, so
-    the whole batch takes the short branch: with the general one replaced by NaN the values
+def test_one_splitting_step_at_the_special_motions(special, monkeypatch):
+    """Over one step of a splitting solver (t = ±0.01) every special motion is on a close
+    series arc, so the whole batch skips the long branch: with it replaced by NaN the values
     still match DOP853 (angle within 1e-13), and the normal program gives the same bodies,
-    bit for bit, alongside a fast spinner that sends the batch down the general branch."""
+    bit for bit, alongside a fast spinner that sends the batch down the long branch."""
     moments, q0, w0, _, _ = special
-    q_ref, w_ref = _integrate(_diag(moments), q0, w0, np.array([0.0, t]))
-    step = jax.jit(free_motion_principal)
     fast = (np.array([[1.0, 2.0, 3.0]]), Q0[None], np.array([[300.0, 1.0, 2.0]]))
-    mixed = step(*(np.concatenate(pair) for pair in zip((moments, q0, w0), fast, strict=True)), t)
-    alone = step(moments, q0, w0, t)
-    for together, by_itself in zip(mixed, alone, strict=True):
-        np.testing.assert_array_equal(together[:-1], by_itself)
+    mixed = [np.concatenate(pair) for pair in zip((moments, q0, w0), fast, strict=True)]
+    times = (0.01, -0.01)
+    for t in times:
+        together = free_principal(*mixed, t)
+        for a, b in zip(free_principal(moments, q0, w0, t), together, strict=True):
+            np.testing.assert_array_equal(a, b[:-1])
 
     def nan(self, t, *flags):
-        return jnp.stack(self.m0, axis=-1) * jnp.nan, self.G * jnp.nan
+        return (jnp.nan * t,) * 2 + (jnp.stack([t] * 3, axis=-1) * jnp.nan, jnp.nan * t)
 
-    monkeypatch.setattr(_free._Elliptic, "_anywhere", nan)
-    q, w = jax.jit(lambda *args: free_motion_principal(*args))(moments, q0, w0, t)
-    assert 2 * _orientation_error(q, q_ref[-1]).max() < 1e-13
-    np.testing.assert_allclose(w, w_ref[-1], rtol=0, atol=1e-13)
+    monkeypatch.setattr(_free._Elliptic, "_long_branch", nan)
+    for t in times:
+        q_ref, w_ref = _integrate(_diag(moments), q0, w0, np.array([0.0, t]))
+        q, w = jax.jit(lambda *args: free_motion_principal(*args))(moments, q0, w0, t)
+        assert 2 * _orientation_error(q, q_ref[-1]).max() < 1e-13
+        np.testing.assert_allclose(w, w_ref[-1], rtol=0, atol=1e-13)
 
 
 def test_short_arc_across_its_branch_cut_next_to_equal_moments(monkeypatch):
     """Moments 1e-6 and 1e-8 apart, ω almost along the intermediate of the nearly equal pair:
     the slow body-frame motion stays on a series arc for hundreds of seconds while the
-    amplitude's arctangent crosses its branch cut (ψ then moves by π: 2.8 rad off without
+    amplitude's arctangent crosses its branch cut (ψ then moves by π: ~2.8 rad off without
     the branch from Simpson's rule). Angle within 1e-12 of DOP853, and wrong without it."""
-    rows = [
-        ((1.0, 1.0 + 1e-6, 0.3), (3e-7, 1e-2, -3e-7), 450.0),
-        ((1.0, 1.0 + 1e-8, 0.3), (3e-8, 1e-2, -3e-8), 450.0),
-        ((2.0, 2.0 + 2e-6, 0.6), (3e-7, 1e-2, -3e-7), 900.0),
-        ((1.0, 1.0 + 1e-6, 0.3), (3e-6, 1e-1, -3e-6), 45.0),
-    ]
-    moments, w0, t = (np.array(c, dtype=float) for c in zip(*rows, strict=True))
-    q0 = np.broadcast_to(Q0, (len(t), 4))
-    references = [
-        _integrate(_diag(moments[i : i + 1]), Q0[None], w0[i : i + 1], np.array([0.0, t[i]]))
-        for i in range(len(t))
-    ]
-    q_ref = np.stack([q[-1, 0] for q, _ in references])
-    w_ref = np.stack([w[-1, 0] for _, w in references])
-    flow = jax.vmap(free_motion_principal)
-    q, w = jax.jit(flow)(moments, q0, w0, t)
-    assert 2 * _orientation_error(q, q_ref).max() < 1e-12
-    np.testing.assert_allclose(w, w_ref, rtol=0, atol=1e-12)
+    moments = np.array([[1.0, 1.0 + 1e-6, 0.3], [1.0, 1.0 + 1e-8, 0.3], [2.0, 2.0 + 2e-6, 0.6]])
+    w0 = np.array([[3e-7, 1e-2, -3e-7], [3e-8, 1e-2, -3e-8], [6e-7, 2e-2, -6e-7]])
+    q0 = np.broadcast_to(Q0, (3, 4))
+    q_ref, w_ref = _integrate(_diag(moments), q0, w0, np.array([0.0, 450.0]))
+    q, w = free_principal(moments, q0, w0, 450.0)
+    assert 2 * _orientation_error(q, q_ref[-1]).max() < 1e-12
+    np.testing.assert_allclose(w, w_ref[-1], rtol=0, atol=1e-12)
 
     def principal_branch(self, t, pi, angles, m3_t, principal):
         return self.rate * t + self.G * self.euler[1] * (pi + angles)
 
     monkeypatch.setattr(_free._Elliptic, "_precession", principal_branch)
-    q, _ = jax.jit(lambda *args: flow(*args))(moments, q0, w0, t)
-    assert np.all(2 * _orientation_error(q, q_ref) > 1)
+    q, _ = jax.jit(lambda *args: free_motion_principal(*args))(moments, q0, w0, 450.0)
+    assert np.all(2 * _orientation_error(q, q_ref[-1]) > 1)
 
 
 # --- derivatives of the true flow ---
@@ -204,7 +194,7 @@ GRADIENT_CASES = [  # (moments, ω0, t)
     ((3.0, 9.0, 9.0 + 1e-12), (2e-13, 0.6, -0.8), 2.0),
     ((1.0, 1.0 + 1e-9, 2.0), (0.3, -1.0, 1e-9), 3.0),
     ((1.0, 1.0 + 1e-6, 0.3), (3e-7, 0.1, -3e-7), 45.0),
-    # One splitting step: the series arcs (_on_series_arcs).
+    # One splitting step: close series arcs, without the long branch.
     ((1.0, 2.0, 3.0), (0.3, 0.5, 1.2), 0.01),
     ((1.0, 1.0 + 1e-12, 2.0), (0.3, -1.0, 1e-12), 0.01),
     ((1.0, 2.5, 3.0), (1.0, 0.3, 1.0), 0.01),

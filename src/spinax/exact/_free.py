@@ -290,8 +290,8 @@ class _Elliptic:
         return (m3 * dv - e3 * m1 * m2 * S * cv) / (1 - e1 * e3 * m2 * m2 * S_sq)
 
     def _short_arc(self, S):
-        """On a short arc (module docstring), from ``S = sn(λt)/λ``: ``m^J(t)``,
-        ``(Φ(u0 + v) − Φ(u0))/λ`` less its ``Π(n; am v)/λ``, and that integral's arguments."""
+        """On a short arc (module docstring), from ``S = sn(λt)/λ``: ``m^J(t)`` and
+        ``(Φ(u0 + v) − Φ(u0))/λ`` less its ``Π(n; am v)/λ``."""
         m1, m2, m3 = self.m0
         e1, e2, e3 = self.euler
         A, B = self.lam_sq, self.k2_lam_sq
@@ -314,23 +314,18 @@ class _Elliptic:
         Z = _sign(m3) / self.G * (m3 * S * relax - e3 * m1 * m2 * cv * S_sq / (1 + dv)) / D
         Z_over_C = -Z * self.c_inverse / (m[0] * m1 + m[1] * m2)
         turn = Z_over_C * _atanc(rho * Z_over_C)
-        arguments = S, 1 - A * S_sq, 1 - B * S_sq  # Π/λ's: σ = sn v/λ, cn² v, dn² v
-        return jnp.stack(m, axis=-1), Y / Q * _atanc(rho * Y / Q) - turn, arguments
+        return jnp.stack(m, axis=-1), Y / Q * _atanc(rho * Y / Q) - turn
 
-    def _on_series_arcs(self, t: Scalar, principal: Scalar):
-        """``(m^J(t), ψ(t))`` where every body is on a short arc with ``|λt| <= SERIES_ARC``
-        and Carlson arguments within ``CLOSE_SPREAD`` of 1: no Jacobi functions, no elliptic
-        constants of the long branch, and Π/λ from ``CLOSE_STEPS`` duplications."""
-        S = sn_over_lam(t, self.lam_sq, self.k2_lam_sq)
-        m_arc, angles, (sigma, c_sq, y) = self._short_arc(S)
-        _, pi = legendre_scaled(
-            sigma, c_sq, y, self.lam_sq, self.n_lam_sq, self.n_moved, steps=CLOSE_STEPS
-        )
-        return m_arc, self._precession(t, pi, angles, m_arc[..., 2], principal)
+    def _arc_arguments(self, S):
+        """Π/λ's arguments on a short arc: ``σ = sn v/λ = S``, ``cn² v``, ``dn² v``."""
+        S_sq = S * S
+        return S, 1 - self.lam_sq * S_sq, 1 - self.k2_lam_sq * S_sq
 
-    def _anywhere(self, t: Scalar, principal: Scalar, short: Scalar, series: Scalar):
-        """``(m^J(t), ψ(t))`` for every body: the short arc where ``short``, else the reduced
-        amplitude ``u = p K + r`` with Π continued quasi-periodically."""
+    def _long_branch(self, t: Scalar, short: Scalar, series: Scalar, S_series: Scalar):
+        """What needs the long branch's constants: ``S = sn v/λ`` from the Jacobi functions
+        on short arcs off the series, ``Π(n; am v)/λ`` on short arcs (the full duplication),
+        and ``(m^J(t), ψ(t))`` by the reduced amplitude ``u = p K + r`` with Π continued
+        quasi-periodically (one Carlson run serves both)."""
         c = self._long_arc_constants()
         v = self.lam * t
         w = c.r0 + v
@@ -339,15 +334,8 @@ class _Elliptic:
         sn, cn, dn, am, j = jacobi_shifted(
             c.landen, _sqrt(self.mc), jnp.where(short, 0, c.p0 + quarters), jnp.where(short, v, r)
         )
-        # The arc's formulas see t = 0 where unused: finite values and gradients.
-        t_arc = jnp.where(short, t, 0)
-        S = jnp.where(
-            series,
-            sn_over_lam(t_arc, self.lam_sq, self.k2_lam_sq),
-            jnp.where(series | ~short, 0, sn) / jnp.where(series, 1, self.lam),
-        )
-        m_arc, angles, (sigma, c_sq, y) = self._short_arc(S)
-        # One Carlson run: Π(n; am v)/λ on a short arc, Π(n; am u) (reduced) otherwise.
+        S_jacobi = jnp.where(series | ~short, 0, sn) / jnp.where(series, 1, self.lam)
+        sigma, c_sq, y = self._arc_arguments(jnp.where(series, S_series, S_jacobi))
         _, pi = legendre_scaled(
             jnp.where(short, sigma, jnp.where(j % 2 == 0, sn, -sn)),
             jnp.where(short, c_sq, cn * cn),
@@ -358,16 +346,13 @@ class _Elliptic:
         )
         phase = pi + periods(j, c.pi_complete) - self._arctan(sn, cn, am) - c.phase0
         m = jnp.stack([self.a1 * cn, self.a2 * sn, self.a3 * dn], axis=-1)
-        psi_arc = self._precession(t_arc, pi, angles, m_arc[..., 2], principal | ~short)
-        return jnp.where(short[..., None], m_arc, m), jnp.where(
-            short, psi_arc, self.rate * t + self.coefficient * phase
-        )
+        return S_jacobi, pi, m, self.rate * t + self.coefficient * phase
 
     def arcs(self, t: Scalar) -> tuple[Scalar, Scalar, Scalar, Scalar]:
         """Per body: within the bound that keeps the short arc's arctangents on their principal
         branch; on a short arc (that, or a series arc next to equal moments b, c); also
         ``|λt| <= SERIES_ARC``; also Carlson arguments of Π/λ within ``CLOSE_SPREAD`` of 1
-        (``_on_series_arcs`` applies: ``S² <= t²``)."""
+        (no long branch needed: ``S² <= t²``)."""
         v = jnp.abs(self.lam * t)
         principal = v * self.short_scale <= self.short_limit
         short = principal | ((v <= SERIES_ARC) & (jnp.abs(self.n) >= SLOW_N))
@@ -393,17 +378,31 @@ class _Elliptic:
 
     def __call__(self, t: Scalar):
         """``(m^J(t), ψ(t))``. Bodies on close series arcs (every body of a splitting step)
-        take ``_on_series_arcs``, computed outside the ``lax.cond`` that skips the long
-        branch when the whole batch is on them: a body's result never depends on which branch
-        its batch took, bit for bit (under ``vmap`` over times both branches run)."""
+        need no long-branch constants: sn(λt)/λ by its series, Π/λ by ``CLOSE_STEPS``
+        duplications. A ``lax.cond`` skips the long branch when the whole batch is on them;
+        their values are computed outside it, so a body's result never depends on which
+        branch its batch took, bit for bit (under ``vmap`` over times both branches run)."""
         principal, short, series, close = self.arcs(t)
-        m_close, psi_close = self._on_series_arcs(jnp.where(close, t, 0), principal | ~close)
-        m, psi = jax.lax.cond(
+        S_series = sn_over_lam(jnp.where(series, t, 0), self.lam_sq, self.k2_lam_sq)
+        zeros = jnp.zeros_like(S_series)
+        S_jacobi, pi_short, m_long, psi_long = jax.lax.cond(
             jnp.all(close),
-            lambda: (jnp.zeros_like(m_close), jnp.zeros_like(psi_close)),
-            lambda: self._anywhere(t, principal, short, series),
+            lambda: (zeros, zeros, jnp.stack([zeros] * 3, axis=-1), zeros),
+            lambda: self._long_branch(t, short, series, S_series),
         )
-        return jnp.where(close[..., None], m_close, m), jnp.where(close, psi_close, psi)
+        S = jnp.where(series, S_series, S_jacobi)
+        m_arc, angles = self._short_arc(S)
+        _, pi_close = legendre_scaled(
+            *self._arc_arguments(jnp.where(close, S, 0)),
+            self.lam_sq,
+            self.n_lam_sq,
+            self.n_moved,
+            steps=CLOSE_STEPS,
+        )
+        pi = jnp.where(close, pi_close, pi_short)
+        t_arc = jnp.where(short, t, 0)
+        psi_arc = self._precession(t_arc, pi, angles, m_arc[..., 2], principal | ~short)
+        return jnp.where(short[..., None], m_arc, m_long), jnp.where(short, psi_arc, psi_long)
 
 
 class _LongArc(NamedTuple):
