@@ -125,6 +125,7 @@ def test_maclaurin_series_of_sn_on_series_arcs():
         np.testing.assert_allclose(series, sn / lam, rtol=1e-15, atol=0)
 
 
+@pytest.mark.slow  # three compilations of the flow; the splitting solvers' tests cover the branch
 def test_one_splitting_step_at_the_special_motions(special, monkeypatch):
     """Over one step of a splitting solver (t = ±0.01) every special motion is on a close
     series arc, so the whole batch skips the long branch: with it replaced by NaN the values
