@@ -287,13 +287,18 @@ def _max_norm_drift(steps):
     return float(jnp.max(sol.ys[:steps]))  # rows after the last step are diffrax's inf padding
 
 
-def test_renormalised_tsit5_norm_drift_1e5_steps():
-    assert _max_norm_drift(100_000) <= 1e-14
-
-
-@pytest.mark.slow
-def test_renormalised_tsit5_norm_drift_1e6_steps():
-    assert _max_norm_drift(1_000_000) <= 1e-14
+@pytest.mark.parametrize(
+    "steps",
+    [
+        10_000,
+        pytest.param(100_000, marks=pytest.mark.slow),
+        pytest.param(1_000_000, marks=pytest.mark.slow),
+    ],
+)
+def test_renormalised_tsit5_norm_drift(steps):
+    """Renormalise(Tsit5) keeps |q| within 1e-14 of 1 at every one of the steps (1e5 and 1e6
+    steps in the slow tier)."""
+    assert _max_norm_drift(steps) <= 1e-14
 
 
 # --- item 8: failures are reported, not crashes ---

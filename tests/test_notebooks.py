@@ -39,9 +39,9 @@ def test_notebook_is_stored_executed(path):
         assert any("image/png" in o.get("data", {}) for o in outputs)
 
 
-# Re-running a notebook costs 12–18 s of compilation: the default tier re-runs the three a new
-# user meets first; the other four (stored executed, checked above) re-run in the slow tier.
-FIRST = {"quickstart", "lecture_examples", "dem_loop"}
+# Re-running a notebook costs 12–18 s of compilation: the default tier re-runs the two a new
+# user meets first; the other five (stored executed, checked above) re-run in the slow tier.
+FIRST = {"quickstart", "lecture_examples"}
 
 
 @pytest.mark.parametrize(
