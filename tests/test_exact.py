@@ -362,16 +362,20 @@ def loss(*args):  # the value from the same compiled function: one compilation, 
 
 
 def test_gradients_match_central_differences(rng):
-    """Asymmetric bodies away from the separatrix, a sphere and tops (equal moments): jax.grad
-    of a loss on q(t), ω(t) with respect to the moments, ω0 and t, against central differences."""
+    """Asymmetric bodies away from the separatrix, a sphere, tops (equal moments) and steady
+    spins from q0 = identity and a 180° turn: jax.grad of a loss on q(t), ω(t) with respect to
+    the moments, ω0 and t, against central differences (the last body, a steady spin about the
+    unstable intermediate axis, only finite: differences of its exponential growth e^{λt} ≈ 150
+    are not accurate to 1e-6)."""
     moments = np.array(
         [[1.0, 2.0, 3.0], [2.5, 0.8, 1.7], [2.0, 2.0, 2.0], [3.0, 3.0, 5.0], [3.0, 9.0, 9.0]]
+        + [[1.0, 2.0, 3.0]] * 3
     )
-    w0 = np.array(
-        [[0.3, 0.5, 1.2], [1.1, -0.4, 0.6], [0.3, -0.6, 0.8], [0.4, 1.0, 1.4], [0.8, 0.5, -0.7]]
-    )
-    q0 = _unit_quaternions(rng, 5)
-    weights = rng.normal(size=(5, 7))
+    generic = [[0.3, 0.5, 1.2], [1.1, -0.4, 0.6], [0.3, -0.6, 0.8], [0.4, 1.0, 1.4]]
+    w0 = np.array([*generic, [0.8, 0.5, -0.7], [0.0, 0.0, 2.0], [2.0, 0.0, 0.0], [0.0, 2.0, 0.0]])
+    half_turn = np.array([0.0, 1.0, 0.0, 0.0])
+    q0 = np.concatenate([_unit_quaternions(rng, 5), [[1.0, 0, 0, 0], half_turn, half_turn]])
+    weights = rng.normal(size=(8, 7))
     t = 2.5
     g_moments, g_w0, g_t = (np.asarray(g) for g in loss_and_grad(moments, w0, t, q0, weights)[1])
     assert all(np.all(np.isfinite(g)) for g in (g_moments, g_w0, g_t))
@@ -383,7 +387,7 @@ def test_gradients_match_central_differences(rng):
         return plus, minus
 
     h = 1e-5
-    for body in range(5):
+    for body in range(7):
         for axis in range(3):
             plus, minus = central(moments, (body, axis), h)
             fd = (loss(plus, w0, t, q0, weights) - loss(minus, w0, t, q0, weights)) / (2 * h)

@@ -15,7 +15,7 @@ from test_exact import _diag, _integrate, _orientation_error
 from test_solver_battery import run
 
 import spinax
-from spinax import quaternion, solvers
+from spinax import solvers
 from spinax.exact import _free, free_motion, free_motion_principal
 
 free_principal = jax.jit(free_motion_principal)
@@ -246,7 +246,7 @@ def central_differences():
     return _reference_jacobian(GRADIENT_CASES)
 
 
-@pytest.mark.slow  # ~50 s of compilation on 2 cores; the steady spins' gradients run by default
+@pytest.mark.slow  # ~50 s of compilation on 2 cores; steady spins by default: test_exact.py
 def test_jacfwd_grad_and_jvp_match_central_differences_of_the_reference(central_differences):
     """The issue's cases (∂q1/∂ω0 = (−0.0453, 0.1398, 0) for (−0.1915, 0.1242, 0); ∂q1/∂I of
     the top (−0.899, 0.899, 0) for (2.239, −2.239, 0); the separatrix 8% off) and more: each
@@ -335,20 +335,3 @@ def test_long_times_against_the_input_rounding_floor():
         exact, moved = _top_reference(I1, I3, w0, t), _top_reference(I1, I3, w0, t, ulps=1)
         floor = 2 * _orientation_error(moved, exact)
         assert 2 * _orientation_error(q[k], exact) <= max(1e-12, 10 * floor), (t, floor)
-
-
-def test_steady_spins_from_the_identity_and_a_half_turn():
-    """Steady spins from q0 = identity and a 180° turn: values and gradients finite."""
-    q0 = np.array([[1.0, 0, 0, 0], [0.0, 1, 0, 0]])
-    w0 = np.array([[0.0, 0.0, 2.0], [0.0, 2.0, 0.0]])
-    moments = np.array([[1.0, 2.0, 3.0]] * 2)
-    grad = jax.jit(
-        jax.grad(
-            lambda moments, w: jnp.sum(free_motion_principal(moments, q0, w, 3.0)[0] ** 3),
-            argnums=(0, 1),
-        )
-    )(moments, w0)
-    assert all(np.all(np.isfinite(g)) for g in grad)
-    np.testing.assert_allclose(
-        quaternion.norm(free_principal(moments, q0, w0, 3.0)[0]), 1.0, atol=1e-15
-    )
