@@ -92,7 +92,7 @@ from .. import quaternion
 from .._math import cross, safe_norm
 from .._shapes import as_inexact, broadcast_batch, check_last_axis
 from ..special._jacobi import jacobi_shifted, landen
-from ..special._legendre import legendre_reduced, legendre_scaled, periods
+from ..special._legendre import legendre_reduced, legendre_scaled, moved_characteristic, periods
 from ._steady import steady_motion
 
 Scalar = Float[Array, "*batch"]
@@ -226,13 +226,11 @@ class _Elliptic:
         self.d3 = d3
         self.coefficient = G * I31 / (self.lam * I1 * I3)
         n_abs = jnp.abs(self.n)
-        # A short arc: |v| a max(β (1 + |n|), |n|) <= β (1 + |n|) (module docstring).
+        # The principal bound: |v| a max(β (1 + |n|), |n|) <= β (1 + |n|) (module docstring).
         self.short_scale = self.root_1mn * jnp.maximum(self.beta * (1 + n_abs), n_abs)
         self.short_limit = self.beta * (1 + n_abs)
-        # The Carlson characteristic of Π/λ on a short arc (legendre_scaled: n or n' times λ²).
-        self.characteristic = jnp.where(
-            self.n_lam_sq < -self.lam_sq, self.n_moved * self.lam_sq, self.n_lam_sq
-        )
+        # The characteristic that Π/λ's R_J sees on a short arc.
+        self.characteristic = moved_characteristic(self.lam_sq, self.n_lam_sq, self.n_moved)[1]
 
     def _long_arc_constants(self):
         """What only the reduced-amplitude branch needs: the AGM data, the complete integrals,
@@ -281,28 +279,32 @@ class _Elliptic:
         a = self.root_1mn
         return self.beta / a * (am + jnp.arctan((a - 1) * sn * cn / (cn * cn + a * sn * sn)))
 
-    def _m3(self, S):
-        """``m3(t)`` on a short arc from ``S = sn(λt)/λ`` (the third of ``_short_arc``'s m)."""
-        m1, m2, m3 = self.m0
-        e1, _, e3 = self.euler
+    def _squares(self, S):
+        """``(cn² v, dn² v) = (1 − λ² S², 1 − k²λ² S²)`` from ``S = sn(λt)/λ``."""
         S_sq = S * S
-        cv, dv = jnp.sqrt(1 - self.lam_sq * S_sq), jnp.sqrt(1 - self.k2_lam_sq * S_sq)
-        return (m3 * dv - e3 * m1 * m2 * S * cv) / (1 - e1 * e3 * m2 * m2 * S_sq)
+        return 1 - self.lam_sq * S_sq, 1 - self.k2_lam_sq * S_sq
+
+    def _m_on_arc(self, S):
+        """``m^J(t)`` on a short arc from ``S = sn(λt)/λ`` (the addition theorems, module
+        docstring), with ``cn v``, ``dn v`` and the denominator D."""
+        m1, m2, m3 = self.m0
+        e1, e2, e3 = self.euler
+        cv, dv = (jnp.sqrt(x) for x in self._squares(S))
+        D = 1 - e1 * e3 * m2 * m2 * (S * S)
+        m = (
+            (m1 * cv - e1 * m2 * m3 * S * dv) / D,
+            (m2 * cv * dv + e2 * m1 * m3 * S) / D,
+            (m3 * dv - e3 * m1 * m2 * S * cv) / D,
+        )
+        return m, cv, dv, D
 
     def _short_arc(self, S):
         """On a short arc (module docstring), from ``S = sn(λt)/λ``: ``m^J(t)`` and
         ``(Φ(u0 + v) − Φ(u0))/λ`` less its ``Π(n; am v)/λ``."""
         m1, m2, m3 = self.m0
         e1, e2, e3 = self.euler
-        A, B = self.lam_sq, self.k2_lam_sq
+        m, cv, dv, D = self._m_on_arc(S)
         S_sq = S * S
-        cv, dv = jnp.sqrt(1 - A * S_sq), jnp.sqrt(1 - B * S_sq)
-        D = 1 - e1 * e3 * m2 * m2 * S_sq
-        m = (
-            (m1 * cv - e1 * m2 * m3 * S * dv) / D,
-            (m2 * cv * dv + e2 * m1 * m3 * S) / D,
-            self._m3(S),
-        )
         rho = _sign(self.lam) * self.G * jnp.abs(e2)  # a λ / β
         # Π's angle: Y/Q scaled by 1/g where g is large (else 1 − g q cancels in the gradient).
         y, q = m2 * m[1] * S, m[1] * m[1] - e2 * m2 * S * m[0] * m[2]
@@ -318,8 +320,7 @@ class _Elliptic:
 
     def _arc_arguments(self, S):
         """Π/λ's arguments on a short arc: ``σ = sn v/λ = S``, ``cn² v``, ``dn² v``."""
-        S_sq = S * S
-        return S, 1 - self.lam_sq * S_sq, 1 - self.k2_lam_sq * S_sq
+        return S, *self._squares(S)
 
     def _long_branch(self, t: Scalar, short: Scalar, series: Scalar, S_series: Scalar):
         """What needs the long branch's constants: ``S = sn v/λ`` from the Jacobi functions
@@ -368,7 +369,7 @@ class _Elliptic:
         multiple comes from Simpson's rule on ``ψ̇ = G/I3 − Δ3/(G I3 (1 + |m3|/G))`` at 0, t/2
         and t (its error ~|ψ| v⁴/2880 on a series arc, far below π/2)."""
         psi = self.rate * t + self.G * self.euler[1] * (pi + angles)
-        m3_half = self._m3(sn_over_lam(t / 2, self.lam_sq, self.k2_lam_sq))
+        m3_half = self._m_on_arc(sn_over_lam(t / 2, self.lam_sq, self.k2_lam_sq))[0][2]
 
         def rate(m3):
             return self.rate * (1 - self.d3 / (self.G * (self.G + jnp.abs(m3))))

@@ -46,6 +46,13 @@ def legendre_reduced(n, s, c_sq, m, mc):
     return legendre_scaled(s, c_sq, y, jnp.ones_like(s), n, moved)
 
 
+def moved_characteristic(alpha, n_alpha, n_moved):
+    """``(n < −1, c)``: whether ``legendre_scaled`` moves the characteristic, and the one its
+    R_J then sees, ``c = n'α`` or ``nα`` (its third argument is ``1 − c σ²``)."""
+    moved = n_alpha < -alpha
+    return moved, jnp.where(moved, n_moved * alpha, n_alpha)
+
+
 def legendre_scaled(sigma, c_sq, y, alpha, n_alpha, n_moved, steps=STEPS):
     """``(F(φ|m)/λ, Π(n; φ|m)/λ)`` for ``|φ| <= π/2`` given ``σ = sin φ/λ``, ``c_sq = cos²φ``,
     ``y = 1 − m sin²φ``, ``α = λ²``, ``n α`` and ``n' = m/n`` (used where n < −1); λ = 1 is
@@ -63,8 +70,7 @@ def legendre_scaled(sigma, c_sq, y, alpha, n_alpha, n_moved, steps=STEPS):
     n = −5e11). ``steps``: the duplications of ``rf_and_rj`` (fewer only for close arguments).
     """
     sigma_sq = sigma * sigma
-    moved = n_alpha < -alpha
-    characteristic = jnp.where(moved, n_moved * alpha, n_alpha)  # (n or n') λ²
+    moved, characteristic = moved_characteristic(alpha, n_alpha, n_moved)
     positive = n_alpha > 0
     n = jnp.where(positive, n_alpha, 0) / jnp.where(positive, alpha, 1)
     p = jnp.where(characteristic < 0, 1 - characteristic * sigma_sq, (1 - n) + n * c_sq)
