@@ -11,7 +11,6 @@ axis, so each formula has one home. Every function broadcasts its components.
 import math
 
 import jax.numpy as jnp
-from jax import lax
 from jaxtyping import Array, ArrayLike
 
 Quat = tuple[Array, Array, Array, Array]
@@ -210,10 +209,16 @@ def slerp(q0: Quat, q1: Quat, s: ArrayLike) -> Quat:
 
 
 def normalise(q: Quat) -> Quat:
-    """``q / |q|`` as ``q · rsqrt(q·q)``: one reciprocal square root for four products.
+    """``q / |q|`` as ``q · (√s / s)``, ``s = q·q``: one square root and one division for four
+    products.
+
+    Not ``lax.rsqrt`` (nor ``1 / √s``, which XLA rewrites to it): XLA:CPU's float64 reciprocal
+    square root took 4× as long as a square root and a division (41.8 against 10.5 µs per 1e4
+    values on a 2-core AMD EPYC, AVX2), which give the same number to within one ulp.
 
     No guard for ``q = 0``: a zero quaternion becomes NaN (a select here keeps XLA:CPU from
     vectorising the fused step; ``spinax.integrate`` rejects zero quaternions at entry).
     """
-    r = lax.rsqrt(dot(q, q))
+    squared = dot(q, q)
+    r = jnp.sqrt(squared) / squared
     return tuple(x * r for x in q)
