@@ -46,17 +46,17 @@ def energy(body, y):
     """``½ ω·Iω − m g·(R r)``: kinetic plus gravitational energy of the heavy top."""
     gravity = body.torque.torques[0]
     kinetic = 0.5 * jnp.sum(y.omega * body.inertia.apply(y.omega), axis=-1)
-    height = jnp.sum(gravity.g * quaternion.rotate(y.q, gravity.offset), axis=-1)
+    height = quaternion.rotate(y.q, gravity.offset) @ gravity.g
     return kinetic - gravity.mass * height
 
 
 # --- dexp⁻¹ -----------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("scale", [0.0, 1e-3, 0.03, 1.0, 3.0])
+@pytest.mark.parametrize("scale", [0.0, 1e-3, 0.03, 0.99, 1.0, 3.0])
 def test_dexpinv_inverts_the_derivative_of_exp(scale):
     """If ``q(t) = Exp(σ + t v)`` then its body angular velocity ``ω = 2 vec(q* q̇)`` maps back to
-    ``v`` (both Taylor and closed-form branches of ``c(α)``, the switch at α² = 1e-3 included)."""
+    ``v`` (the Taylor and closed-form branches of ``c(α)``, either side of its switch at α² = 1)."""
     sigma = scale * jnp.array([0.6, -0.8, 0.1])
     v = jnp.array([0.3, 0.5, -1.1])
     q, q_dot = jax.jvp(quaternion.from_rotvec, (sigma,), (v,))
@@ -169,9 +169,18 @@ def test_no_squish_matches_jax_md_nve_step():
 # --- symplectic: no energy drift over 1e5 steps -------------------------------------------------
 
 
+# The heavy top (1, 2, 3) is chaotic: one trajectory's energy error wanders with its rounding
+# (a change of one ulp in q0 moved RK4's last-tenth error from 4e-6 to 3e-5), so each solver runs
+# an ensemble of starts a relative 1e-12 apart in ω0, whose trajectories part within the run.
+ENSEMBLE = spinax.State(
+    jnp.broadcast_to(STATE0.q, (16, 4)),
+    STATE0.omega[None] * (1 + 1e-12 * jnp.arange(16.0))[:, None],
+)
+
+
 @eqx.filter_jit
 def energy_errors(solver, body, state0, dt, steps: int):
-    """``max |E − E₀|`` over the first and the last tenth of ``steps`` fixed steps."""
+    """Each body's ``max |E − E₀|`` over the first and the last tenth of ``steps`` fixed steps."""
     term = spinax.RigidBodyTerm(body)
     e0 = energy(body, state0)
     y0 = ComponentState.from_state(state0)
@@ -185,7 +194,7 @@ def energy_errors(solver, body, state0, dt, steps: int):
     init = (y0, solver.init(term, jnp.zeros_like(dt), dt, y0, None))
     _, errors = lax.scan(one_step, init, jnp.arange(steps))
     tenth = steps // 10
-    return jnp.max(errors[:tenth]), jnp.max(errors[-tenth:])
+    return jnp.max(errors[:tenth], axis=0), jnp.max(errors[-tenth:], axis=0)
 
 
 @pytest.mark.parametrize(
@@ -199,13 +208,14 @@ def energy_errors(solver, body, state0, dt, steps: int):
     ids=repr,
 )
 def test_energy_drift_over_1e5_steps_heavy_top(solver, drifts):
-    """Symplectic splittings keep the energy error bounded; RK4 (the control) drifts."""
-    first, last = energy_errors(solver, HEAVY_TOP, STATE0, jnp.asarray(0.05), 100_000)
+    """Symplectic splittings keep every body's energy error bounded; RK4 (the control) drifts:
+    its typical (median) body ends with more than twice its early error."""
+    first, last = energy_errors(solver, HEAVY_TOP, ENSEMBLE, jnp.asarray(0.05), 100_000)
     if drifts:
-        assert last > 2 * first
+        assert jnp.median(last / first) > 2
     else:
-        assert last <= 2 * first
-        assert first < 1e-2
+        assert jnp.all(last <= 2 * first)
+        assert jnp.all(first < 1e-2)
 
 
 def test_no_squish_is_time_reversible_through_integrate():
