@@ -11,6 +11,7 @@ axis, so each formula has one home. Every function broadcasts its components.
 import math
 
 import jax.numpy as jnp
+from jax import lax
 from jaxtyping import Array, ArrayLike
 
 Quat = tuple[Array, Array, Array, Array]
@@ -104,7 +105,8 @@ _SIN = tuple((-1) ** k / math.factorial(2 * k + 1) for k in range(1, 9))
 _COS = tuple((-1) ** k / math.factorial(2 * k) for k in range(1, 10))
 
 
-def _horner(z: Array, coefficients: tuple[float, ...]) -> Array:
+def horner(z: Array, coefficients: tuple[float, ...]) -> Array:
+    """``Σₖ cₖ zᵏ`` by Horner's rule (``coefficients`` from ``c₀``)."""
     acc = coefficients[-1]
     for c in coefficients[-2::-1]:
         acc = c + z * acc
@@ -140,8 +142,8 @@ def sincos(x: Array) -> tuple[Array, Array]:
     n = jnp.round(x * (2 / math.pi))
     r = (x - n * _PI_2_HEAD) - n * _PI_2_TAIL
     z = r * r
-    s = r + r * z * _horner(z, _SIN)
-    c = 1 + z * _horner(z, _COS)
+    s = r + r * z * horner(z, _SIN)
+    c = 1 + z * horner(z, _COS)
     # n mod 4 in floating point (exact for |n| < 2⁵³): a float → int64 conversion has no
     # AVX2 instruction and would make XLA:CPU scalarise the whole fused loop
     quadrant = n - 4 * jnp.floor(n / 4)
@@ -150,34 +152,60 @@ def sincos(x: Array) -> tuple[Array, Array]:
     return sin, cos
 
 
-def sinc_half(theta_sq: ArrayLike) -> Array:
-    """``sin(θ/2)/θ`` as a function of ``θ²``, with its Taylor series near 0.
+# Taylor coefficients of cos(θ/2) and sin(θ/2)/θ in θ², exact to float64 round-off for θ² <= 1
+# (next terms 6e-22 and 4e-20 there).
+_COS_HALF = tuple((-1) ** k / (4**k * math.factorial(2 * k)) for k in range(9))
+_SINC_HALF = tuple((-1) ** k / (2 * 4**k * math.factorial(2 * k + 1)) for k in range(8))
+SERIES_BOUND = 1.0
 
-    ``½ − θ²/48 + θ⁴/3840`` is exact to float64 round-off for ``θ² < 1e-4`` (next term
-    ``θ⁶/645120``); the double ``where`` keeps gradients finite at ``θ = 0``.
+
+def series_or_closed(x: Array, series: tuple, closed, bound: float = SERIES_BOUND) -> tuple:
+    """``series`` where ``x <= bound``, ``closed(x)`` elsewhere, elementwise; ``closed`` runs only
+    when some element of the batch needs it (one ``lax.cond``, a select under ``vmap``; for a
+    single value always).
+
+    The series values are computed outside the branch, so an element's result is the same bit
+    for bit whichever branch its batch took: a fast body never changes a slow body's numbers.
+    ``closed`` sees ``bound`` in place of the series' elements (a safe argument, so gradients
+    through the unused branch stay finite).
+    """
+    small = x <= bound
+
+    def both(x):
+        return tuple(
+            jnp.where(small, a, b)
+            for a, b in zip(series, closed(jnp.where(small, bound, x)), strict=True)
+        )
+
+    if x.size == 1:  # a branch costs more than the closed form of one value
+        return both(x)
+    return lax.cond(jnp.all(small), lambda _: series, both, x)
+
+
+def _half_angle_closed(theta_sq: Array) -> tuple[Array, Array]:
+    theta = jnp.sqrt(theta_sq)
+    sin, cos = sincos(theta / 2)
+    return cos, sin / theta
+
+
+def half_angle(theta_sq: ArrayLike) -> tuple[Array, Array]:
+    """``(cos(θ/2), sin(θ/2)/θ)`` as functions of ``θ²``: Taylor polynomials for ``θ² <= 1``
+    (a rotation of up to 57°, every practical time step), ``sincos`` beyond.
+
+    Horner's form rounds once, at the last addition: for a body turning steadily the same
+    rounding recurs every step, and two roundings drifted |q| by 2e-13 over 1e4 steps. The
+    polynomials keep values and gradients finite at ``θ = 0``.
     """
     theta_sq = jnp.asarray(theta_sq)
-    small = theta_sq < 1e-4
-    theta = jnp.sqrt(jnp.where(small, 1, theta_sq))
-    # Horner's form rounds once, at the last addition: for a body turning steadily the same
-    # rounding recurs every step, and two roundings drifted |q| by 2e-13 over 1e4 steps.
-    series = 0.5 + theta_sq * (-1 / 48 + theta_sq / 3840)
-    return jnp.where(small, series, sincos(theta / 2)[0] / theta)
+    series = (horner(theta_sq, _COS_HALF), horner(theta_sq, _SINC_HALF))
+    return series_or_closed(theta_sq, series, _half_angle_closed)
 
 
 def exp(r: Vec) -> Quat:
-    """Exponential map: the rotation vector ``r = θ n`` to ``(cos θ/2, n sin θ/2)``.
-
-    ``cos(θ/2)`` is taken as a function of ``θ²`` too, so values and gradients stay finite at
-    ``r = 0``. Sine and cosine come from ``sincos`` (one shared evaluation after XLA's common
-    subexpression elimination), which vectorises where float64 ``jnp.sin``/``jnp.cos`` do not.
-    """
-    theta_sq = dot(r, r)
-    small = theta_sq < 1e-4
-    theta = jnp.sqrt(jnp.where(small, 1, theta_sq))
-    series = 1 + theta_sq * (-1 / 8 + theta_sq / 384)  # Horner's form, as in sinc_half
-    cos_half = jnp.where(small, series, sincos(theta / 2)[1])
-    cos_half, s = materialised(cos_half, sinc_half(theta_sq))
+    """Exponential map: the rotation vector ``r = θ n`` to ``(cos θ/2, n sin θ/2)``, by
+    ``half_angle`` (no trigonometry for rotations of up to 57°, the vectorised ``sincos``
+    beyond it)."""
+    cos_half, s = half_angle(dot(r, r))
     return (cos_half, *(s * x for x in r))
 
 

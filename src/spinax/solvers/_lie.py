@@ -6,10 +6,12 @@ Owren, J. Comput. Phys. 257, 1040 (2014), §2). Everything is on components
 (``spinax.ComponentState``'s layout).
 """
 
+import math
+
 import jax.numpy as jnp
 from jaxtyping import Array
 
-from .._components import Quat, Vec, cross, dot, exp, multiply, sincos
+from .._components import Quat, Vec, cross, dot, exp, horner, multiply, series_or_closed, sincos
 
 
 def translate(q: Quat, sigma: Vec) -> Quat:
@@ -17,19 +19,36 @@ def translate(q: Quat, sigma: Vec) -> Quat:
     return multiply(q, exp(sigma))
 
 
-def _dexpinv_coefficient(angle_sq: Array) -> Array:
-    """``c(α) = (1 − (α/2) cot(α/2)) / α²`` as a function of ``α²``.
+# c(α) = Σ_{k>=1} |B_2k| α^(2k−2) / (2k)! (Bernoulli numbers B_2k): exact to float64 round-off
+# for α² <= 1 (next term 1e-19 of c there).
+_BERNOULLI = (
+    1 / 6,
+    1 / 30,
+    1 / 42,
+    1 / 30,
+    5 / 66,
+    691 / 2730,
+    7 / 6,
+    3617 / 510,
+    43867 / 798,
+    174611 / 330,
+    854513 / 138,
+)
+_DEXPINV = tuple(b / math.factorial(2 * k + 2) for k, b in enumerate(_BERNOULLI))
 
-    Near 0 the closed form cancels, so the series ``1/12 + α²/720 + α⁴/30240`` is used for
-    ``α² < 1e-3``, where the next term (``α⁶/1209600``) is below float64 round-off.
-    """
-    small = angle_sq < 1e-3
-    safe = jnp.where(small, 1, angle_sq)
-    half = jnp.sqrt(safe) / 2
+
+def _dexpinv_closed(angle_sq: Array) -> tuple[Array]:
+    half = jnp.sqrt(angle_sq) / 2
     sin, cos = sincos(half)
-    closed = (1 - half * cos / sin) / safe
-    series = 1 / 12 + angle_sq / 720 + angle_sq**2 / 30240
-    return jnp.where(small, series, closed)
+    return ((1 - half * cos / sin) / angle_sq,)
+
+
+def _dexpinv_coefficient(angle_sq: Array) -> Array:
+    """``c(α) = (1 − (α/2) cot(α/2)) / α²`` as a function of ``α²``: its Taylor series for
+    ``α² <= 1``, where the closed form would also cancel near 0, the closed form beyond
+    (``series_or_closed``)."""
+    (c,) = series_or_closed(angle_sq, (horner(angle_sq, _DEXPINV),), _dexpinv_closed)
+    return c
 
 
 def dexpinv(sigma: Vec, v: Vec) -> Vec:
