@@ -9,8 +9,9 @@ reported apart), fixed step dt = 1e-3, float64 unless a row says otherwise.
   of reading them every step); every fixed-step spinax solver through plain
   `spinax.integrate`, and inside the caller's own `jax.jit` with no compiler options, as a
   ratio to one batched plain-diffrax RK4 `diffeqsolve` (diffrax's Butcher-tableau machinery on
-  one (N, 7) array, same torque) measured in the same run, before and after the solvers (the
-  faster of the two is the baseline).
+  one (N, 7) array, same torque) measured in the same run. The solver table is measured twice
+  and each row, the baseline included (measured before the first round and after each), keeps
+  its faster round: a slow period of a shared machine outlasts a row.
 * **Peers**: the same bodies torque-free: renormalised RK4 and
   NO_SQUISH through `spinax.integrate` against the numba blocked loops (the hardware anchor),
   RK4 hand-written in plain JAX (`lax.fori_loop` on seven arrays: what XLA makes of the
@@ -92,9 +93,15 @@ def _time(fn) -> tuple[float, float]:
     return timing.run, timing.compile
 
 
-def solver_rows(sizes=SOLVER_SIZES, steps: int = 200, names=None) -> list[tuple]:
+def solver_rows(sizes=SOLVER_SIZES, steps: int = 200, names=None, rounds: int = 2) -> list[tuple]:
     """Rows ``(solver, how, N, rate, compile_s)``: the baseline, then each solver run by
-    ``integrate`` itself and inside a caller's ``jax.jit`` (no compiler options)."""
+    ``integrate`` itself and inside a caller's ``jax.jit`` (no compiler options).
+
+    The whole table is measured ``rounds`` times and each row keeps its fastest round (the
+    baseline too, measured before the first round and after each): a slow period of a shared
+    machine lasts seconds to minutes, longer than one row, so it would otherwise set a row's
+    ratio by when it ran. Compile times are the first round's.
+    """
     rows = []
     for n in sizes:
         body, per_body, state = _bodies(n)
@@ -102,24 +109,37 @@ def solver_rows(sizes=SOLVER_SIZES, steps: int = 200, names=None) -> list[tuple]
         baseline = _peers.make_diffrax_batched(q0, w0, DT, steps, TORQUE)
         wall, compile_s = _time(baseline)
         _report(rows, (BASELINE, "jax.jit", n, n * steps / wall, compile_s))
+        runs = {}
         for name, make in fixed_step_solvers().items():
             if names is None or name in names:
-                _solver_rows(rows, name, make(), body, state, steps)
+                runs.update(_solver_runs(name, make(), body, state, steps))
                 if name == "Renormalise(RK4)":
-                    _solver_rows(rows, PER_BODY, make(), per_body, state, steps)
-        wall, _ = _time(baseline)
-        _report(rows, (BASELINE, "jax.jit, again at the end", n, n * steps / wall, 0.0))
+                    runs.update(_solver_runs(PER_BODY, make(), per_body, state, steps))
+        best = {}
+        for round_ in range(rounds):
+            for key, fn in runs.items():
+                wall, compile_s = _time(fn)
+                rate = n * steps / wall
+                print(f"  {key[0]:38s} {key[1]:24s} N={n:<7d} {rate / 1e6:8.2f} M/s", flush=True)
+                old = best.get(key, (0.0, compile_s))
+                best[key] = (max(old[0], rate), old[1])
+            wall, _ = _time(baseline)
+            again = f"jax.jit, again after round {round_ + 1}"
+            _report(rows, (BASELINE, again, n, n * steps / wall, 0.0))
+        rows.extend((*key, n, rate, compile_s) for key, (rate, compile_s) in best.items())
     return rows
 
 
-def _solver_rows(rows, name, solver, body, state, steps) -> None:
+def _solver_runs(name, solver, body, state, steps) -> dict:
+    """``{(name, how): run}``: ``solver`` through ``integrate`` and inside a caller's jit."""
+
     def run(body, state):
         return integrate(body, state, 0.0, DT * steps, DT, solver=solver).ys
 
-    n = state.batch_shape[0]
-    for how, fn in (("spinax.integrate", run), ("inside the caller's jit", jax.jit(run))):
-        wall, compile_s = _time(lambda fn=fn: fn(body, state))
-        _report(rows, (name, how, n, n * steps / wall, compile_s))
+    return {
+        (name, how): (lambda fn=fn: fn(body, state))
+        for how, fn in (("spinax.integrate", run), ("inside the caller's jit", jax.jit(run)))
+    }
 
 
 def solver_ratios(rows) -> list[tuple]:
