@@ -35,6 +35,7 @@ def one_solver(monkeypatch):
     monkeypatch.setattr(_work_precision, "adaptive", lambda quick: {})
 
 
+@pytest.mark.slow  # a benchmark's smoke run (~30 s of compilation); its ratio logic is tested below
 def test_throughput_tiny(tmp_path, monkeypatch):
     solvers = {"Renormalise(RK4)", "NoSquish"}
     peers = {_throughput.RK4, _throughput.NO_SQUISH, _throughput.BASELINE, _throughput.NUMPY}

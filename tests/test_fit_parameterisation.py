@@ -157,8 +157,15 @@ def _data():
     ("cls", "guesses"),
     [
         (PositiveMoments, [MOMENTS, [2.0, 2.0, 2.0], [1.5, 1.5, 2.5]]),
-        (PhysicalMoments, [MOMENTS, [2.0, 2.0, 2.0], [1.5, 1.5, 2.5]]),
-        (PhysicalTensor, [TENSOR, np.diag([2.0, 2.0, 2.0]), np.diag([1.5, 1.5, 2.5])]),
+        # ~15 s each on 2 cores; PositiveMoments runs by default, the same solve underneath
+        pytest.param(
+            PhysicalMoments, [MOMENTS, [2.0, 2.0, 2.0], [1.5, 1.5, 2.5]], marks=pytest.mark.slow
+        ),
+        pytest.param(
+            PhysicalTensor,
+            [TENSOR, np.diag([2.0, 2.0, 2.0]), np.diag([1.5, 1.5, 2.5])],
+            marks=pytest.mark.slow,
+        ),
     ],
     ids=["positive", "physical", "tensor"],
 )

@@ -126,6 +126,7 @@ def test_jax_md_cross_check_skips_with_a_reason_when_jax_md_is_absent(monkeypatc
         test_no_squish_matches_jax_md_nve_step()
 
 
+@pytest.mark.slow  # ~20 s on 2 cores; NoSquish is also checked against the exact free flow
 def test_no_squish_matches_jax_md_nve_step():
     """jax-md's rigid-body NVE (velocity Verlet + the same free rotor) on the same free bodies.
 
@@ -201,8 +202,9 @@ def energy_errors(solver, body, state0, dt, steps: int):
     "solver, drifts",
     [
         (solvers.NoSquish(), False),
-        (solvers.NoSquish4(), False),
-        (solvers.ExactFreeSplitting(), False),
+        # 10-30 s each on 2 cores for 16 bodies over 1e5 steps; NoSquish stands for the splittings
+        pytest.param(solvers.NoSquish4(), False, marks=pytest.mark.slow),
+        pytest.param(solvers.ExactFreeSplitting(), False, marks=pytest.mark.slow),
         (spinax.Renormalise(solvers.RK4()), True),
     ],
     ids=repr,

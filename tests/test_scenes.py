@@ -35,6 +35,7 @@ def _dopri8(scene, t):
     ).ys  # fmt: skip
 
 
+@pytest.mark.slow  # ~16 s on 2 cores; test_exact checks the closed form against DOP853 too
 def test_free_asymmetric_exact_reference_matches_tight_dopri8():
     scene = scenes.free_asymmetric(2)
     t1 = scene.span[1]
