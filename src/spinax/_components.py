@@ -156,25 +156,25 @@ def sincos(x: Array) -> tuple[Array, Array]:
 # (next terms 6e-22 and 4e-20 there).
 _COS_HALF = tuple((-1) ** k / (4**k * math.factorial(2 * k)) for k in range(9))
 _SINC_HALF = tuple((-1) ** k / (2 * 4**k * math.factorial(2 * k + 1)) for k in range(8))
-SERIES_BOUND = 1.0
+_SERIES_BOUND = 1.0  # θ² (or α²): a rotation of up to 1 rad per call
 
 
-def series_or_closed(x: Array, series: tuple, closed, bound: float = SERIES_BOUND) -> tuple:
-    """``series`` where ``x <= bound``, ``closed(x)`` elsewhere, elementwise; ``closed`` runs only
+def series_or_closed(x: Array, series: tuple, closed) -> tuple:
+    """``series`` where ``x <= 1``, ``closed(x)`` elsewhere, elementwise; ``closed`` runs only
     when some element of the batch needs it (one ``lax.cond``, a select under ``vmap``; for a
     single value always).
 
     The series values are computed outside the branch, so an element's result is the same bit
     for bit whichever branch its batch took: a fast body never changes a slow body's numbers.
-    ``closed`` sees ``bound`` in place of the series' elements (a safe argument, so gradients
+    ``closed`` sees 1 in place of the series' elements (a safe argument, so gradients
     through the unused branch stay finite).
     """
-    small = x <= bound
+    small = x <= _SERIES_BOUND
 
     def both(x):
         return tuple(
             jnp.where(small, a, b)
-            for a, b in zip(series, closed(jnp.where(small, bound, x)), strict=True)
+            for a, b in zip(series, closed(jnp.where(small, _SERIES_BOUND, x)), strict=True)
         )
 
     if x.size == 1:  # a branch costs more than the closed form of one value

@@ -90,8 +90,6 @@ def state_problems(
     xq = jnp if isinstance(q, jax.core.Tracer) else np
     xw = jnp if isinstance(omega, jax.core.Tracer) else np
     q, omega = xq.asarray(q), xw.asarray(omega)
-    if xq is np and xw is np and _all_valid(q, omega):
-        return []  # one pass over a valid concrete state instead of four masks
     q_finite = xq.all(xq.isfinite(q), axis=-1)
     norm = xq.sqrt(xq.sum(xq.where(q_finite[..., None], q, 0) ** 2, axis=-1))
     return [
@@ -104,12 +102,6 @@ def state_problems(
             "with spinax.quaternion.normalize)",
         ),
     ]
-
-
-def _all_valid(q: np.ndarray, omega: np.ndarray) -> bool:
-    """Whether every body of a concrete state is valid (NaN and ±inf fail both comparisons)."""
-    norm = np.sqrt(np.einsum("...i,...i->...", q, q))
-    return bool(np.all(np.abs(norm - 1) <= UNIT_TOLERANCE) and np.all(np.isfinite(omega)))
 
 
 @eqx.filter_jit

@@ -84,7 +84,10 @@ def _bodies(n: int) -> tuple[RigidBody, RigidBody, State]:
 def _report(rows: list, row: tuple) -> None:
     """Keep ``row`` and print it at once (a long run shows its progress row by row)."""
     rows.append(row)
-    name, where, n, rate = row[:4]
+    _show(*row[:4])
+
+
+def _show(name: str, where: str, n: int, rate: float) -> None:
     print(f"  {name:38s} {where:24s} N={n:<7d} {rate / 1e6:8.2f} M/s", flush=True)
 
 
@@ -120,7 +123,7 @@ def solver_rows(sizes=SOLVER_SIZES, steps: int = 200, names=None, rounds: int = 
             for key, fn in runs.items():
                 wall, compile_s = _time(fn)
                 rate = n * steps / wall
-                print(f"  {key[0]:38s} {key[1]:24s} N={n:<7d} {rate / 1e6:8.2f} M/s", flush=True)
+                _show(*key, n, rate)
                 old = best.get(key, (0.0, compile_s))
                 best[key] = (max(old[0], rate), old[1])
             wall, _ = _time(baseline)
