@@ -153,6 +153,9 @@ def _state(n=4):
         ("omega", 3, [0.0, -np.inf, 0.0], r"state0\.omega has NaN or infinite entries"),
         ("q", 1, [0.0, 0.0, 0.0, 0.0], r"state0\.q is a zero quaternion"),
         ("q", 3, [0.6, 0.8, 0.0, 0.1], r"state0\.q is not a unit quaternion"),
+        # finite entries whose squares overflow: not unit, though their norm is not finite
+        ("q", 2, [1e200, -1e200, 0.0, 0.0], r"state0\.q is not a unit quaternion"),
+        ("omega", 1, [np.nan, 0.0, 1e300], r"state0\.omega has NaN or infinite entries"),
     ],
 )
 def test_integrate_rejects_a_bad_state(field, index, value, problem):

@@ -50,7 +50,8 @@ def checked_inputs(
     q, omega = state0.q, state0.omega
     for bad, problem in state_problems(q, omega):
         q, omega = reject(q, bad, problem), reject(omega, bad, problem)
-    return State(q, omega)
+    nothing_rejected = q is state0.q and omega is state0.omega  # always so when concrete
+    return state0 if nothing_rejected else State(q, omega)
 
 
 def check_times(
@@ -88,13 +89,13 @@ def state_problems(
     ``UNIT_TOLERANCE``.
     """
     xq = jnp if isinstance(q, jax.core.Tracer) else np
-    xw = jnp if isinstance(omega, jax.core.Tracer) else np
-    q, omega = xq.asarray(q), xw.asarray(omega)
-    q_finite = xq.all(xq.isfinite(q), axis=-1)
-    norm = xq.sqrt(xq.sum(xq.where(q_finite[..., None], q, 0) ** 2, axis=-1))
+    q, omega = _concrete_or_traced(q), _concrete_or_traced(omega)
+    with np.errstate(invalid="ignore", over="ignore"):  # x − x is 0 where finite, NaN where not
+        q_finite, omega_finite = _row_sums(q - q) == 0, _row_sums(omega - omega) == 0
+        norm = xq.sqrt(xq.where(q_finite, _row_sums(q * q), 0))
     return [
         (~q_finite, "state0.q has NaN or infinite entries"),
-        (~xw.all(xw.isfinite(omega), axis=-1), "state0.omega has NaN or infinite entries"),
+        (~omega_finite, "state0.omega has NaN or infinite entries"),
         (q_finite & (norm == 0), "state0.q is a zero quaternion"),
         (
             q_finite & (norm != 0) & (xq.abs(norm - 1) > UNIT_TOLERANCE),
@@ -102,6 +103,20 @@ def state_problems(
             "with spinax.quaternion.normalize)",
         ),
     ]
+
+
+def _concrete_or_traced(x: ArrayLike) -> np.ndarray | Array:
+    """A NumPy array for a concrete value (no compilation, no dispatch), else the tracer."""
+    return x if isinstance(x, jax.core.Tracer) else np.asarray(x)
+
+
+def _row_sums(x: np.ndarray | Array) -> np.ndarray | Array:
+    """``Σ`` over the last axis. For NumPy, a product with ones: its axis reductions are slow
+    over a short last axis (about 200 µs against 35 µs for 10⁴ rows of four). For a tracer, a
+    sum (a traced matmul may run at reduced precision on accelerators)."""
+    if isinstance(x, jax.core.Tracer):
+        return jnp.sum(x, axis=-1)
+    return x @ np.ones(x.shape[-1], x.dtype)
 
 
 @eqx.filter_jit
