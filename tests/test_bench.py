@@ -7,6 +7,7 @@ sane numbers (a smoke test, not a timing). One solver each keeps the compilation
 import math
 
 import jax.numpy as jnp
+import numpy as np
 import pytest
 
 import spinax
@@ -55,7 +56,9 @@ def test_throughput_tiny(tmp_path, monkeypatch):
     assert rows[0] == ["solver", "how", "N", "particle-steps/s", "/ plain diffrax RK4"]
     measured = solvers | {_throughput.PER_BODY}  # RK4 also with I and torque per body
     assert {(r[0], r[1]) for r in rows[1:]} == {
-        (name, how) for name in measured for how in ("spinax.integrate", "inside the caller's jit")
+        (name, how)
+        for name in measured
+        for how in ("spinax.integrate", "inside the caller's jit", _throughput.STEP_ALONE)
     }
     assert all(float(r[3]) > 0 and float(r[4]) > 0 for r in rows[1:])
     peer_rows = _table(text, "## Peers")[1:]
@@ -67,6 +70,16 @@ def test_throughput_tiny(tmp_path, monkeypatch):
     assert [r[0] for r in stepper] == ["Stepper loop, NoSquish", "integrate, NoSquish"]
     assert all(float(r[1]) > 0 for r in stepper)
     assert "## Machine" in text
+
+
+def test_step_alone_runs_the_same_steps_as_integrate():
+    body, _, state = _throughput._bodies(3)
+    runs = _throughput._solver_runs("DirectEuler", spinax.solvers.DirectEuler(), body, state, 5)
+    through_integrate = runs[("DirectEuler", "spinax.integrate")]()
+    alone = runs[("DirectEuler", _throughput.STEP_ALONE)]().to_state()
+    np.testing.assert_allclose(alone.q, through_integrate.q[-1], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(alone.omega, through_integrate.omega[-1], rtol=0, atol=1e-14)
+    assert not np.allclose(alone.omega, state.omega)  # five steps under a torque moved it
 
 
 def test_every_solver_is_in_the_throughput_run():

@@ -7,9 +7,11 @@ reported apart), fixed step dt = 1e-3, float64 unless a row says otherwise.
   body torque T^B = (0.5, −0.2, 0.3), I and T given once for all bodies (shape (3,), as the
   baseline and the peers have them; one extra row gives them per body, shape (N, 3), the price
   of reading them every step); every fixed-step spinax solver through plain
-  `spinax.integrate`, and inside the caller's own `jax.jit` with no compiler options, as a
-  ratio to one batched plain-diffrax RK4 `diffeqsolve` (diffrax's Butcher-tableau machinery on
-  one (N, 7) array, same torque) measured in the same run. The solver table is measured twice
+  `spinax.integrate`, inside the caller's own `jax.jit` with no compiler options, and as its
+  own `step` alone in a `lax.fori_loop` (no diffrax loop, no saving: the ceiling that XLA's
+  code for the scheme's arithmetic sets), as a ratio to one batched plain-diffrax RK4
+  `diffeqsolve` (diffrax's Butcher-tableau machinery on one (N, 7) array, same torque)
+  measured in the same run. The solver table is measured twice
   and each row, the baseline included (measured before the first round and after each), keeps
   its faster round: a slow period of a shared machine outlasts a row.
 * **Peers**: the same bodies torque-free: renormalised RK4 and
@@ -31,7 +33,8 @@ import numpy as np
 
 from .. import scenes, solvers
 from .._integrate import integrate
-from ..models import BodyTorque, PrincipalMoments, RigidBody, State
+from ..dynamics import RigidBodyTerm
+from ..models import BodyTorque, ComponentState, PrincipalMoments, RigidBody, State
 from . import _peers, _stepper
 from ._report import markdown_table, write_text
 from ._timing import timed
@@ -50,6 +53,7 @@ JAX_LOOP = "plain JAX RK4, lax.fori_loop on 7 arrays"
 SCIPY = "scipy solve_ivp DOP853 1e-8, loop over bodies"
 NUMBA = "numba, blocked, fastmath, 2 threads"
 JAX_MD = "jax-md rigid-body NVE (velocity Verlet + NO_SQUISH)"
+STEP_ALONE = "step alone, fori_loop"
 
 
 def fixed_step_solvers() -> dict[str, Callable[[], dfx.AbstractSolver]]:
@@ -134,14 +138,36 @@ def solver_rows(sizes=SOLVER_SIZES, steps: int = 200, names=None, rounds: int = 
 
 
 def _solver_runs(name, solver, body, state, steps) -> dict:
-    """``{(name, how): run}``: ``solver`` through ``integrate`` and inside a caller's jit."""
+    """``{(name, how): run}``: ``solver`` through ``integrate``, inside a caller's jit, and its
+    own ``step`` alone in a ``lax.fori_loop`` (no diffrax loop, no saving: what XLA makes of
+    the scheme's arithmetic, the ceiling for the other two)."""
 
     def run(body, state):
         return integrate(body, state, 0.0, DT * steps, DT, solver=solver).ys
 
+    @jax.jit
+    def step_alone(body, state):
+        terms, y0 = RigidBodyTerm(body), ComponentState.from_state(state)
+        t0, h = jnp.zeros((), y0.omega[0].dtype), jnp.asarray(DT, y0.omega[0].dtype)
+        first = solver.init(terms, t0, t0 + h, y0, None)
+
+        def one(i, carry):
+            y, solver_state = carry
+            t = t0 + i * h
+            y, _, _, solver_state, _ = solver.step(
+                terms, t, t + h, y, None, solver_state, jnp.asarray(False)
+            )
+            return y, solver_state
+
+        return jax.lax.fori_loop(0, steps, one, (y0, first))[0]
+
     return {
         (name, how): (lambda fn=fn: fn(body, state))
-        for how, fn in (("spinax.integrate", run), ("inside the caller's jit", jax.jit(run)))
+        for how, fn in (
+            ("spinax.integrate", run),
+            ("inside the caller's jit", jax.jit(run)),
+            (STEP_ALONE, step_alone),
+        )
     }
 
 
