@@ -404,7 +404,15 @@ def test_gradients_match_central_differences(rng):
 # --- damping proportional to I ω ---
 
 
-@pytest.mark.parametrize("gamma, method", [(50.0, "Radau"), (0.7, "DOP853")])
+@pytest.mark.parametrize(
+    "gamma, method",
+    [
+        # ~16 s of compilation on 2 cores: with -m slow. The damped motion is the free motion at
+        # the time s(γ, t), checked at γ = 50 by test_damping_time_map_near_zero
+        pytest.param(50.0, "Radau", marks=pytest.mark.slow),
+        (0.7, "DOP853"),
+    ],
+)
 def test_damped_motion_matches_scipy(known, gamma, method):
     """Damping torque −γ I ω: DOP853, and Radau for the stiff γ = 50 (bodies of `known`)."""
     inertia, tensors, _, q0, w0, _, _ = known

@@ -246,7 +246,13 @@ _RECURSIVE = dfx.RecursiveCheckpointAdjoint()
 _grad_recursive = jax.jit(jax.grad(lambda p: _loss(p, _RECURSIVE)))
 
 
-@pytest.mark.parametrize("adjoint", [_RECURSIVE, dfx.DirectAdjoint()], ids=["recursive", "direct"])
+@pytest.mark.parametrize(
+    "adjoint",
+    # integrate's default adjoint by default; diffrax's DirectAdjoint (~10 s of compilation)
+    # with -m slow
+    [_RECURSIVE, pytest.param(dfx.DirectAdjoint(), marks=pytest.mark.slow)],
+    ids=["recursive", "direct"],
+)
 def test_gradients_match_central_differences(adjoint):
     loss = jax.jit(lambda p: _loss(p, adjoint))
     grad_fn = (
