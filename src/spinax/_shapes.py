@@ -27,6 +27,14 @@ def as_inexact(x: ArrayLike) -> Array:
     return x
 
 
+def numpy_unless_traced(x: ArrayLike, dtype=None) -> np.ndarray | Array:
+    """A concrete ``x`` as a NumPy array (no dispatch, no compilation: ``jnp.asarray`` of a
+    Python scalar costs about 0.15 ms), a traced one as a JAX array; of ``dtype`` if given."""
+    if isinstance(x, jax.core.Tracer):
+        return x if dtype is None else jnp.asarray(x, dtype)
+    return np.asarray(x, dtype)
+
+
 def check_float_dtype(x: Array, name: str) -> Array:
     """Return ``x``, raising ``ValueError`` unless its dtype is float32 or float64.
 

@@ -20,7 +20,7 @@ import jax.tree_util as jtu
 import numpy as np
 from jaxtyping import Array, ArrayLike, Bool, Real
 
-from .._shapes import check_float_dtype, reject
+from .._shapes import check_float_dtype, numpy_unless_traced, reject
 from .._tolerance import UNIT_TOLERANCE
 from ..models import RigidBody, State
 
@@ -89,7 +89,7 @@ def state_problems(
     ``UNIT_TOLERANCE``.
     """
     xq = jnp if isinstance(q, jax.core.Tracer) else np
-    q, omega = _concrete_or_traced(q), _concrete_or_traced(omega)
+    q, omega = numpy_unless_traced(q), numpy_unless_traced(omega)
     with np.errstate(invalid="ignore", over="ignore"):  # x − x is 0 where finite, NaN where not
         q_finite, omega_finite = _row_sums(q - q) == 0, _row_sums(omega - omega) == 0
         norm = xq.sqrt(xq.where(q_finite, _row_sums(q * q), 0))
@@ -103,11 +103,6 @@ def state_problems(
             "with spinax.quaternion.normalize)",
         ),
     ]
-
-
-def _concrete_or_traced(x: ArrayLike) -> np.ndarray | Array:
-    """A NumPy array for a concrete value (no compilation, no dispatch), else the tracer."""
-    return x if isinstance(x, jax.core.Tracer) else np.asarray(x)
 
 
 def _row_sums(x: np.ndarray | Array) -> np.ndarray | Array:

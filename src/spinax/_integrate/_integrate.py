@@ -8,9 +8,9 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 import jax.tree_util as jtu
-import numpy as np
 from jaxtyping import ArrayLike, Real
 
+from .._shapes import numpy_unless_traced
 from ..dynamics import imex_terms
 from ..models import RigidBody, State
 from ..solvers import Renormalise
@@ -126,17 +126,11 @@ def integrate(
 
 def _as_times(t0, t1, dt0, dtype) -> tuple:
     """``(t0, t1, dt0)`` as arrays of the state's dtype (``dt0`` may stay None): NumPy scalars
-    for concrete values (``jnp.asarray`` costs a dispatch, 0.15 ms each), tracers as they are."""
-
-    def as_time(x):
-        return (
-            jnp.asarray(x, dtype=dtype) if isinstance(x, jax.core.Tracer) else np.asarray(x, dtype)
-        )
-
-    t0, t1 = as_time(t0), as_time(t1)
+    for concrete values, JAX arrays for traced ones."""
+    t0, t1 = numpy_unless_traced(t0, dtype), numpy_unless_traced(t1, dtype)
     if t0.ndim or t1.ndim:
         raise ValueError(f"t0 and t1 must be scalars; got shapes {t0.shape} and {t1.shape}")
-    return t0, t1, None if dt0 is None else as_time(dt0)
+    return t0, t1, None if dt0 is None else numpy_unless_traced(dt0, dtype)
 
 
 def _may_be_exact(solver, rep) -> bool:

@@ -149,7 +149,7 @@ def _solver_runs(name, solver, body, state, steps) -> dict:
     def step_alone(body, state):
         terms, y0 = RigidBodyTerm(body), ComponentState.from_state(state)
         t0, h = jnp.zeros((), y0.omega[0].dtype), jnp.asarray(DT, y0.omega[0].dtype)
-        first = solver.init(terms, t0, t0 + h, y0, None)
+        solver_state0 = solver.init(terms, t0, t0 + h, y0, None)
 
         def one(i, carry):
             y, solver_state = carry
@@ -159,7 +159,7 @@ def _solver_runs(name, solver, body, state, steps) -> dict:
             )
             return y, solver_state
 
-        return jax.lax.fori_loop(0, steps, one, (y0, first))[0]
+        return jax.lax.fori_loop(0, steps, one, (y0, solver_state0))[0]
 
     return {
         (name, how): (lambda fn=fn: fn(body, state))
