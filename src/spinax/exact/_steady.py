@@ -70,7 +70,7 @@ def steady_motion(
         ``(q(t), ω(t))``, shapes ``(*batch, 4)`` and ``(*batch, 3)``.
     """
     del moments
-    return quaternion.multiply(q0, quaternion.from_rotvec(omega0 * t[..., None])), omega0
+    return quaternion.multiply(q0, quaternion.from_rotvec(omega0 * t[..., None])), _held(omega0, t)
 
 
 @steady_motion.defjvp
@@ -89,4 +89,13 @@ def _steady_motion_jvp(primals, tangents):
         + quaternion.multiply(q, _pure(z[..., :3] / 2))
         + d_t[..., None] * quaternion.multiply(q, _pure(omega0 / 2))
     )
-    return (q, omega0), (d_q, z[..., 3:6])
+    return (q, _held(omega0, t)), (d_q, z[..., 3:6])
+
+
+def _held(omega0: Float[Array, "*batch 3"], t: Float[Array, "*batch"]) -> Float[Array, "*batch 3"]:
+    """``ω0`` at the times t: constant in value, but computed from t so that it is batched
+    wherever its tangent is. Under ``vmap`` over times inside ``jit``, a custom JVP whose primal
+    output does not depend on the mapped t while its tangent does is linearised with mismatched
+    batch axes (JAX raises a ``broadcast_in_dim`` or ``sub`` rank error); ``zeros_like(t)``
+    would not do, being no function of t's values."""
+    return omega0 + 0 * t[..., None]
