@@ -26,6 +26,11 @@ from ._representations import (
 _SAVE_T1 = dfx.SaveAt(t1=True)
 _ADJOINT = dfx.RecursiveCheckpointAdjoint()
 _NO_PROGRESS = dfx.NoProgressMeter()
+_FORWARD_MODE = (
+    "spinax.integrate: forward-mode differentiation (jax.jvp, jax.jacfwd) of a stepping run "
+    "needs adjoint=diffrax.ForwardMode(); the default RecursiveCheckpointAdjoint is reverse "
+    "mode only (docs/gradients.md)"
+)
 
 
 def integrate(
@@ -52,7 +57,8 @@ def integrate(
     or damping ``T = −γ I ω`` (``ProportionalDamping``) is evaluated by ``spinax.exact`` at the
     saved times, and ``sol.stats["method"]`` says so (``"exact free motion"``, ``"exact damped
     motion"``; zero steps). ``dt0``, ``stepsize_controller``, ``adjoint`` and ``max_steps`` do
-    not apply there; gradients flow through the closed form. Pass any ``solver`` to step.
+    not apply there; gradients flow through the closed form, in reverse and forward mode. Pass
+    any ``solver`` to step.
 
     **Stepping.** Otherwise ``solver`` (default ``Renormalise(Tsit5())`` for quaternions,
     ``Tsit5()`` for the other representations) runs through ``diffrax.diffeqsolve`` and
@@ -87,7 +93,9 @@ def integrate(
         dt0: initial (or fixed) step size.
         solver, saveat, stepsize_controller, adjoint, max_steps, progress_meter, args, throw:
             as in ``diffrax.diffeqsolve`` (``throw=False`` reports failures such as
-            ``max_steps`` through ``sol.result``).
+            ``max_steps`` through ``sol.result``). ``jax.grad`` works through every path;
+            ``jax.jvp``/``jax.jacfwd`` of a stepping run need ``adjoint=diffrax.ForwardMode()``
+            (the default adjoint is reverse mode only: a ``TypeError`` says so).
         representation: see above.
 
     Returns:
@@ -118,7 +126,12 @@ def integrate(
     # concrete inputs, solve with throw=False and raise from the concrete result instead.
     throw_in_graph = throw and not _sharded((body, state0))
     run = (solver, saveat, controller, adjoint, max_steps, progress_meter, rep, args)
-    sol = _step(body, state0, *times, *run, throw_in_graph)
+    try:
+        sol = _step(body, state0, *times, *run, throw_in_graph)
+    except TypeError as error:
+        if "forward-mode autodiff" not in str(error):
+            raise
+        raise TypeError(_FORWARD_MODE) from None
     if throw and not throw_in_graph and not bool(sol.result == dfx.RESULTS.successful):
         raise RuntimeError(f"spinax.integrate: {dfx.RESULTS[sol.result]}")
     return sol
