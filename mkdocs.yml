@@ -5,7 +5,6 @@ docs_dir: docs
 strict: true
 exclude_docs: |
   /api_pages.py
-  /readme_pages.py
 
 theme:
   name: material
@@ -28,7 +27,6 @@ markdown_extensions:
 
 hooks:
   - docs/api_pages.py  # writes the API pages named in the nav below
-  - docs/readme_pages.py  # writes solvers.md from three README sections
 
 plugins:
   - search
@@ -64,6 +62,11 @@ nav:
   - Which solver for which scene: solvers.md
   - How-to:
       - Custom torques: custom_torque.md
+      - Rotation inside your own loop: stepper.md
+      - Identifying inertia and torques: fitting.md
+      - Coming from scipy or jaxlie: rotation.md
+      - The spinax command and files: command.md
+      - Errors and bad input: errors.md
       - Many devices: multi_device.md
   - Notebooks:
       - Quickstart: notebooks/quickstart.ipynb
@@ -75,6 +78,8 @@ nav:
       - Rotation inside your own loop: notebooks/dem_loop.ipynb
   - Benchmarks:
       - Speed and accuracy: benchmarks.md
+      - Speed in brief: speed.md
+      - What was measured: measured.md
       - The del Valle et al. cylinder: del_valle.md
   - Background:
       - The lecture's worked examples: lecture.md

@@ -21,6 +21,11 @@ def test_conventions_page_runs():
     _run_blocks("conventions.md")
 
 
+def test_solvers_page_runs():
+    """The page's diffeqsolve call runs pasted alone (it once needed names from the README)."""
+    _run_blocks("solvers.md")
+
+
 @pytest.mark.slow  # five compilations of integrate (one per torque law), ~20 s on 2 idle cores
 def test_custom_torque_how_to_runs():
     _run_blocks("custom_torque.md")

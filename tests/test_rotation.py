@@ -290,14 +290,13 @@ def test_mean_of_one_rotation_is_itself():
 
 
 def test_readme_section_runs_and_matches_scipy():
-    """The README's "Coming from scipy" code prints the same with either import."""
+    """The "Coming from scipy" page's code prints the same with either import."""
     import contextlib
     import io
     import pathlib
     import re
 
-    readme = (pathlib.Path(__file__).parents[1] / "README.md").read_text()
-    section = readme[readme.index("## Coming from scipy") :].split("\n## ", 1)[0]
+    section = (pathlib.Path(__file__).parents[1] / "docs" / "rotation.md").read_text()
     first, *rest = re.findall(r"```python\n(.*?)```", section, re.S)
     scipy_import = "from scipy.spatial.transform import Rotation"
     outputs = []
