@@ -5,6 +5,7 @@ docs_dir: docs
 strict: true
 exclude_docs: |
   /api_pages.py
+  /griffe_params.py
 
 theme:
   name: material
@@ -24,6 +25,13 @@ markdown_extensions:
   - toc: {permalink: true}
   - pymdownx.highlight
   - pymdownx.superfences
+  - pymdownx.arithmatex: {generic: true}  # $...$ and $$...$$, typeset by MathJax below
+
+extra_javascript:
+  - javascripts/mathjax.js  # MathJax's settings, read before MathJax loads
+  - https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-chtml.js
+extra_css:
+  - stylesheets/extra.css
 
 hooks:
   - docs/api_pages.py  # writes the API pages named in the nav below
@@ -39,12 +47,17 @@ plugins:
         python:
           paths: [src]  # griffe reads the source statically; nothing is imported
           options:
+            extensions:
+              - docs/griffe_params.py:SplitParameters  # "t0, t1: ..." as one row per parameter
             docstring_style: google
             docstring_options:
               # Docstrings document several parameters on one line ("t0, t1: ...") and keep
               # the types in the signature (jaxtyping), which griffe would warn about.
               warn_unknown_params: false
               warn_missing_types: false
+              # A Returns section is one sentence about one value, not one row per line.
+              returns_multiple_items: false
+              returns_named_value: false
             filters: ["!^_"]
             members_order: source
             heading_level: 2
@@ -84,20 +97,25 @@ nav:
   - Background:
       - The lecture's worked examples: lecture.md
       - Derivations: derivations.md
-  # One line per module: docs/api_pages.py writes each page (`::: module`) from this list.
+  # The API pages, in the order a user looks for things: docs/api_pages.py writes each (PAGES).
   - API reference:
-      - spinax: api/spinax.md
-      - spinax.quaternion: api/spinax.quaternion.md
-      - spinax.matrix: api/spinax.matrix.md
-      - spinax.euler: api/spinax.euler.md
-      - spinax.special: api/spinax.special.md
-      - spinax.models: api/spinax.models.md
-      - spinax.dynamics: api/spinax.dynamics.md
-      - spinax.solvers: api/spinax.solvers.md
-      - spinax.exact: api/spinax.exact.md
-      - spinax.analysis: api/spinax.analysis.md
-      - spinax.fit: api/spinax.fit.md
-      - spinax.io: api/spinax.io.md
-      - spinax.plot: api/spinax.plot.md
-      - spinax.scenes: api/spinax.scenes.md
-      - spinax.bench: api/spinax.bench.md
+      - integrate: api/integrate.md
+      - State: api/state.md
+      - RigidBody: api/rigid_body.md
+      - Inertia and torques: api/models.md
+      - Solvers: api/solvers.md
+      - Stepper: api/stepper.md
+      - Exact solutions: api/exact.md
+      - Fitting: api/fit.md
+      - Rotation and Slerp: api/rotation.md
+      - Files: api/io.md
+      - Charts: api/plot.md
+      - Quaternions: api/quaternion.md
+      - Rotation matrices: api/matrix.md
+      - Euler angles: api/euler.md
+      - Invariants and errors: api/analysis.md
+      - Vector fields and terms: api/dynamics.md
+      - Elliptic functions: api/special.md
+      - Scenes: api/scenes.md
+      - Benchmarks: api/bench.md
+      - The spinax namespace: api/spinax.md

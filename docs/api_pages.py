@@ -1,30 +1,104 @@
-"""MkDocs hook: the API reference pages, one per module named under "API reference" in the nav.
+"""MkDocs hook: the API reference pages, in the order a user looks for things.
 
-A nav entry ``- spinax.quaternion: api/spinax.quaternion.md`` is all a new module needs: this
-hook writes the page, ``::: spinax.quaternion``, which mkdocstrings renders from the module's
-docstrings (griffe, static analysis of ``src/``; the members are the module's ``__all__``).
+``PAGES`` names each page and what it shows: an object path (``spinax.integrate``) renders that
+object, a module path with ``None`` renders the module and every name of its ``__all__``, and a
+module path with a list renders those members only. Each page's uri must also be in the nav
+(``mkdocs.yml``, "API reference"); ``tests/test_docs.py`` checks that both lists agree and that
+every public name of spinax (``spinax.__all__`` and each public module's ``__all__``) is on some
+page. mkdocstrings renders the pages from the docstrings (griffe reads ``src/`` statically).
 """
 
-from mkdocs.structure.files import File, Files
+_INERTIA = [
+    "AbstractInertia",
+    "Sphere",
+    "SymmetricTop",
+    "PrincipalMoments",
+    "InertiaTensor",
+    "AbstractDiagonalInertia",
+    "AbstractInertiaComponents",
+    "DiagonalInertiaComponents",
+    "TensorInertiaComponents",
+]
+_TORQUES = [
+    "AbstractTorque",
+    "NoTorque",
+    "BodyTorque",
+    "GlobalTorque",
+    "Damping",
+    "ProportionalDamping",
+    "Gravity",
+    "TorqueFunction",
+    "TorqueSum",
+    "euler_equations",
+]
+# uri -> (title, text under the title, [(path, members or None), ...])
+PAGES: dict[str, tuple[str, str, list[tuple[str, list[str] | None]]]] = {
+    "api/integrate.md": (
+        "integrate",
+        "Integrate one body or a batch: stepped by any solver, or in closed form where one exists.",
+        [("spinax.integrate", None), ("spinax.valid_bodies", None)],
+    ),
+    "api/state.md": (
+        "State",
+        "Orientation and angular velocity: `q = q^GB` scalar first, `ω^B` in the body frame.",
+        [("spinax.models.State", None), ("spinax.models.ComponentState", None)],
+    ),
+    "api/rigid_body.md": (
+        "RigidBody",
+        "A body: its inertia and its torque law.",
+        [("spinax.models.RigidBody", None), ("spinax.models.ComponentBody", None)],
+    ),
+    "api/models.md": (
+        "Inertia and torques",
+        "`spinax.models`: inertia models, then torque laws (add them with `+`).",
+        [("spinax.models", _INERTIA + _TORQUES)],
+    ),
+    "api/solvers.md": (
+        "Solvers",
+        "Every solver is a diffrax solver: pass it to `spinax.integrate` or `diffrax.diffeqsolve`."
+        " Which to use: [which solver for which scene](../solvers.md).",
+        [("spinax.solvers", None)],
+    ),
+    "api/stepper.md": (
+        "Stepper",
+        "One step at a time inside your own loop: [how-to](../stepper.md).",
+        [("spinax.Stepper", None), ("spinax.StepperState", None)],
+    ),
+    "api/exact.md": ("Exact solutions", "", [("spinax.exact", None)]),
+    "api/fit.md": ("Fitting", "", [("spinax.fit", None)]),
+    "api/rotation.md": (
+        "Rotation and Slerp",
+        "scipy's interface on JAX: [coming from scipy or jaxlie](../rotation.md).",
+        [("spinax.Rotation", None), ("spinax.Slerp", None)],
+    ),
+    "api/io.md": ("Files", "", [("spinax.io", None)]),
+    "api/plot.md": ("Charts", "", [("spinax.plot", None)]),
+    "api/quaternion.md": ("Quaternions", "", [("spinax.quaternion", None)]),
+    "api/matrix.md": ("Rotation matrices", "", [("spinax.matrix", None)]),
+    "api/euler.md": ("Euler angles", "", [("spinax.euler", None)]),
+    "api/analysis.md": ("Invariants and errors", "", [("spinax.analysis", None)]),
+    "api/dynamics.md": ("Vector fields and terms", "", [("spinax.dynamics", None)]),
+    "api/special.md": ("Elliptic functions", "", [("spinax.special", None)]),
+    "api/scenes.md": ("Scenes", "", [("spinax.scenes", None)]),
+    "api/bench.md": ("Benchmarks", "", [("spinax.bench", None)]),
+}
 
-PREFIX = "api/"
+
+def page_text(title: str, intro: str, entries: list[tuple[str, list[str] | None]]) -> str:
+    """The Markdown of one page: a title, a line, and one ``:::`` directive per entry."""
+    text = f"# {title}\n\n{intro}\n\n" if intro else f"# {title}\n\n"
+    for path, members in entries:
+        text += f"::: {path}\n"
+        if members is not None:
+            text += f"    options:\n      members: [{', '.join(members)}]\n"
+        text += "\n"
+    return text
 
 
-def _pages(nav) -> list[str]:
-    """Every page path under ``api/`` in the nav, depth first."""
-    if isinstance(nav, str):
-        return [nav] if nav.startswith(PREFIX) else []
-    if isinstance(nav, dict):
-        nav = list(nav.values())
-    if isinstance(nav, list):
-        return [page for item in nav for page in _pages(item)]
-    return []
+def on_files(files, config):
+    from mkdocs.structure.files import File  # here, so that the tests import PAGES without mkdocs
 
-
-def on_files(files: Files, config) -> Files:
-    for uri in _pages(config["nav"]):
+    for uri, (title, intro, entries) in PAGES.items():
         if files.get_file_from_path(uri) is None:
-            module = uri.removeprefix(PREFIX).removesuffix(".md")
-            content = f"# `{module}`\n\n::: {module}\n"
-            files.append(File.generated(config, uri, content=content))
+            files.append(File.generated(config, uri, content=page_text(title, intro, entries)))
     return files

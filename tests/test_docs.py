@@ -1,9 +1,16 @@
-"""The documentation's code: every Python block of a page runs, in order, in one namespace."""
+"""The documentation: every Python block of a page runs, in order, in one namespace; the API
+reference shows every public name."""
 
+import importlib
+import importlib.util
 import pathlib
 import re
+import types
+import zlib
 
 import pytest
+
+import spinax
 
 DOCS = pathlib.Path(__file__).resolve().parent.parent / "docs"
 BLOCK = re.compile(r"^```python\n(.*?)^```", re.S | re.M)
@@ -29,3 +36,87 @@ def test_solvers_page_runs():
 @pytest.mark.slow  # five compilations of integrate (one per torque law), ~20 s on 2 idle cores
 def test_custom_torque_how_to_runs():
     _run_blocks("custom_torque.md")
+
+
+def _api_pages():
+    spec = importlib.util.spec_from_file_location("api_pages", DOCS / "api_pages.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.PAGES
+
+
+def _public_names() -> list[str]:
+    """``spinax.X`` for X in ``spinax.__all__``, and ``spinax.m.X`` for each public module m."""
+    names = [f"spinax.{name}" for name in spinax.__all__]
+    for module in spinax._SUBMODULES:
+        public = importlib.import_module(f"spinax.{module}").__all__
+        names += [f"spinax.{module}.{name}" for name in public]
+    return names
+
+
+def _resolve(path: str):
+    module, _, name = path.rpartition(".")
+    try:
+        return importlib.import_module(path)
+    except ModuleNotFoundError:
+        return getattr(importlib.import_module(module), name)
+
+
+def test_api_nav_lists_every_generated_page_in_order():
+    text = (DOCS.parent / "mkdocs.yml").read_text()
+    section = text[text.index("  - API reference:\n") :]
+    nav = re.findall(r"^      - [^:]+: (api/\S+\.md)$", section, re.M)
+    assert nav == [*_api_pages(), "api/spinax.md"]
+    assert nav[:3] == ["api/integrate.md", "api/state.md", "api/rigid_body.md"]
+
+
+def test_every_public_name_is_in_the_api_reference():
+    """Each name of ``spinax.__all__`` and of each public module's ``__all__`` is rendered on an
+    API page, under its own path or as the same object under its home module's."""
+    shown_paths, shown_objects = set(), []
+    for _title, _intro, entries in _api_pages().values():
+        for path, members in entries:
+            obj = _resolve(path)  # a typo in PAGES fails here
+            shown_paths.add(path)
+            shown_objects.append(obj)
+            if isinstance(obj, types.ModuleType):
+                for name in obj.__all__ if members is None else members:
+                    assert name in obj.__all__, f"{path}.{name} is not public"
+                    shown_paths.add(f"{path}.{name}")
+                    shown_objects.append(getattr(obj, name))
+    namespace_page = (DOCS / "api" / "spinax.md").read_text()
+    missing = []
+    for path in _public_names():
+        if path == "spinax.__version__":
+            assert "`spinax.__version__`" in namespace_page
+        elif path not in shown_paths and not any(_resolve(path) is o for o in shown_objects):
+            missing.append(path)
+    assert not missing, f"not in the API reference: {missing}"
+    for name in spinax.__all__:  # the namespace page lists every top-level name
+        assert f"`spinax.{name}`" in namespace_page, name
+
+
+@pytest.mark.skipif(
+    not (DOCS.parent / "site" / "objects.inv").exists(), reason="no built site (mkdocs build)"
+)
+def test_every_public_name_has_an_entry_in_the_built_site():
+    """In the site that ``mkdocs build`` wrote (``.ci/run`` builds it before the tests): every
+    public name has an anchor (mkdocstrings leaves out names it cannot render, such as a
+    constant without a docstring)."""
+    raw = (DOCS.parent / "site" / "objects.inv").read_bytes().split(b"\n", 4)[4]
+    anchors = {line.split(" ", 1)[0] for line in zlib.decompress(raw).decode().splitlines()}
+    missing = []
+    for path in _public_names():
+        if path == "spinax.__version__" or path in anchors:
+            continue
+        obj, name = _resolve(path), path.rsplit(".", 1)[1]
+        if not any(_resolves_to(a, obj) for a in anchors if a.endswith("." + name)):
+            missing.append(path)
+    assert not missing, f"no anchor in the built site: {missing}"
+
+
+def _resolves_to(path: str, obj) -> bool:
+    try:
+        return _resolve(path) is obj
+    except (ImportError, AttributeError):
+        return False

@@ -29,6 +29,7 @@ CONVENTIONS = (
     "for one body; quaternion scalar-first (q0, q1, q2, q3), Hamilton product, q = q^GB takes "
     "body components to global; omega is the body-frame angular velocity in rad/s"
 )
+"""The conventions line that ``save_trajectory`` writes into every file."""
 _V1 = "spinax trajectory v1"  # bodies first: q (N, T, 4)
 _Q_COLUMNS = ("q0", "q1", "q2", "q3")
 _Q_XYZW_COLUMNS = ("qx", "qy", "qz", "qw")

@@ -13,6 +13,7 @@ from ._scene import Scene
 # angles stay smooth (the singular rates meet 0/0), so the scene spins about (1, 1, 0.999):
 # ξ peaks at 89.96° near LOCK_TIME while the outer angles swing by ~180° within ~1 ms.
 LOCK_TIME = 2 * math.pi / (3 * math.sqrt(3))
+"""Time (s) at which the rotation about (1, 1, 1)/√3 reaches 120°: the "XYZ" lock, 2π/(3√3)."""
 _OMEGA = (1.0, 1.0, 0.999)
 
 

@@ -29,6 +29,7 @@ _BUILDERS = {
     "gimbal_lock": gimbal_lock,
 }
 SCENES = tuple(_BUILDERS)
+"""The names of the built-in scenes, in the order ``spinax.scenes.scene(name)`` knows them."""
 
 
 def scene(name: str) -> Scene:
