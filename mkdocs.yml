@@ -5,7 +5,7 @@ docs_dir: docs
 strict: true
 exclude_docs: |
   /api_pages.py
-  /griffe_params.py
+  /griffe_docstrings.py
 
 theme:
   name: material
@@ -29,7 +29,7 @@ markdown_extensions:
 
 extra_javascript:
   - javascripts/mathjax.js  # MathJax's settings, read before MathJax loads
-  - https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-chtml.js
+  - https://cdn.jsdelivr.net/npm/mathjax@3.2.2/es5/tex-svg.js  # SVG output: no web fonts to fetch
 extra_css:
   - stylesheets/extra.css
 
@@ -48,7 +48,7 @@ plugins:
           paths: [src]  # griffe reads the source statically; nothing is imported
           options:
             extensions:
-              - docs/griffe_params.py:SplitParameters  # "t0, t1: ..." as one row per parameter
+              - docs/griffe_docstrings.py:SiteDocstrings  # roles as links; "t0, t1: ..." as two rows
             docstring_style: google
             docstring_options:
               # Docstrings document several parameters on one line ("t0, t1: ...") and keep

@@ -29,7 +29,7 @@ def test_conventions_page_runs():
 
 
 def test_solvers_page_runs():
-    """The page's diffeqsolve call runs pasted alone (it once needed names from the README)."""
+    """The page's diffeqsolve call runs pasted alone."""
     _run_blocks("solvers.md")
 
 

@@ -1,6 +1,6 @@
 """Input checks: shapes and dtypes at trace time, values when they are concrete.
 
-The library's one policy (README, "Errors and bad input", says the same words):
+The library's one policy (docs/errors.md says the same words):
 
 A wrong shape, an unknown Euler sequence or a dtype other than float32 and float64 (complex,
 float16, bfloat16) raises `ValueError` at trace time, naming the argument. A bad value raises

@@ -49,8 +49,8 @@ def integrate(
 
     **Exact path.** With ``solver=None`` and a scene that has a closed form, nothing is stepped:
     a torque-free body of any inertia (``NoTorque``; sphere, symmetric top or asymmetric body)
-    or damping ``T = −γ I ω`` (``ProportionalDamping``) is evaluated by ``spinax.exact`` at the
-    saved times, and ``sol.stats["method"]`` says so (``"exact free motion"``, ``"exact damped
+    or damping $T^B = −γ I ω^B$ (``ProportionalDamping``) is evaluated by ``spinax.exact`` at
+    the saved times, and ``sol.stats["method"]`` says so (``"exact free motion"``, ``"exact damped
     motion"``; zero steps). ``dt0``, ``stepsize_controller``, ``adjoint`` and ``max_steps`` do
     not apply there; gradients flow through the closed form. Pass any ``solver`` to step.
 
@@ -67,15 +67,15 @@ def integrate(
     **Batches.** A state with leading axes ``(N,)`` (any batch shape, shared by the body's
     parameters by broadcasting) is stepped as one batched state in one compiled call: fixed-step
     runs do no per-body work beyond the arithmetic, and ``vmap`` over ``diffeqsolve`` measured
-    slower (README). Adaptive runs share one step size; diffrax's RMS error norm is replaced by
-    ``PerBodyRMSNorm`` (the worst body's RMS) so every body meets the tolerance, and a body
-    whose state is not finite leaves step-size control and step acceptance entirely
+    slower (docs/solvers.md). Adaptive runs share one step size; diffrax's RMS error norm is
+    replaced by ``PerBodyRMSNorm`` (the worst body's RMS) so every body meets the tolerance, and
+    a body whose state is not finite leaves step-size control and step acceptance entirely
     (``PerBodyController``). Numeric inputs (inertia, torque parameters, ``t0``, ``t1``,
     ``dt0``, ``SaveAt(ts)``) are traced, so new values do not recompile.
 
-    **Representations.** ``"quaternion"`` (default), ``"matrix"`` (``Ṙ = R [ω]×``; wrap the solver
-    in ``Renormalise`` to re-orthonormalise after each step) or ``"euler:SEQ"`` for any of the 24
-    sequences (``θ̇`` from ``spinax.euler.omega_to_rates``; fails by design at gimbal lock).
+    **Representations.** ``"quaternion"`` (default), ``"matrix"`` ($Ṙ = R [ω^B]_×$; wrap the
+    solver in ``Renormalise`` to re-orthonormalise after each step) or ``"euler:SEQ"`` for any of
+    the 24 sequences (``θ̇`` from ``spinax.euler.omega_to_rates``; fails by design at gimbal lock).
     Whatever the representation, ``sol.ys`` holds ``State(q, ω)`` (converted when saving, so
     ``SaveAt(fn=...)`` also receives a ``State``), and so does dense output
     (``SaveAt(dense=True)``, ``sol.evaluate``).
