@@ -12,6 +12,11 @@ Two rewrites, made when griffe loads each object and before its docstring is par
   line becomes one entry per name with the same description, so each row gets its own type
   and default from the signature.
 
+- **Formulas.** A code span holding a formula with TeX-style sub- or superscripts
+  (``ω_{n+½} = ω_{n−½} + h ω̇_n``, ``e^{−γt}``) becomes inline maths for MathJax, with the
+  function names upright (``Exp``, ``normalize``) and combining dots and tildes as ``\\dot`` and
+  ``\\tilde``. Spans that look like code (quotes, dots between names, format fields) stay code.
+
 The source's docstrings stay as they are (``help()`` reads them as written).
 """
 
@@ -20,6 +25,11 @@ import re
 import griffe
 
 _ROLE = re.compile(r":(?:func|attr|meth|class|mod|obj|data|exc):`~?([^`]+)`")
+_FORMULA = re.compile(r"``([^`]*(?:_\{|\^\{)[^`]*)``")
+_CODE_LIKE = re.compile(r"\"|==|[A-Za-z]\.[A-Za-z]|:\d|(?<![_^])\{")
+_FUNCTIONS = re.compile(
+    r"(?<![A-Za-z])(normalize|SSPRK3|Exp|exp|expm1|log|arctan|arcsin|sin|cos|dexp)(?![A-Za-z])"
+)
 _SECTION = re.compile(r"^(Args|Arguments|Parameters):\s*$")
 _ITEM = re.compile(r"^(?P<indent> +)(?P<names>[\w*]+(?:, *[\w*]+)+):(?P<rest>.*)$")
 
@@ -68,9 +78,27 @@ def without_roles(text: str) -> str:
     return _ROLE.sub(_role, text)
 
 
+def _formula(match: re.Match) -> str:
+    text = match[1]
+    if _CODE_LIKE.search(text):
+        return match[0]
+    text = re.sub(r"\s*\n\s*", " ", text)  # a formula broken over two lines: one inline span
+    text = _FUNCTIONS.sub(r"\\operatorname{\1}", text)
+    text = re.sub(r"_([A-Za-z]{2,})", r"_{\\mathrm{\1}}", text)  # q_half: one subscript
+    text = re.sub("(\\S)\u0307", r"\\dot{\1}", text)
+    text = re.sub("(\\S)\u0303", r"\\tilde{\1}", text)
+    return f"${text}$"
+
+
+def with_formulas(text: str) -> str:
+    """``text`` with each formula in a code span as inline maths (``$...$``)."""
+    return _FORMULA.sub(_formula, text)
+
+
 class SiteDocstrings(griffe.Extension):
     """Rewrite each object's docstring for the site when griffe loads it."""
 
     def on_instance(self, *, obj: griffe.Object, **kwargs) -> None:
         if obj.docstring is not None:
-            obj.docstring.value = split_parameter_lines(without_roles(obj.docstring.value))
+            text = with_formulas(without_roles(obj.docstring.value))
+            obj.docstring.value = split_parameter_lines(text)
