@@ -96,9 +96,16 @@ def test_every_public_name_is_in_the_api_reference():
         assert f"`spinax.{name}`" in namespace_page, name
 
 
-@pytest.mark.skipif(
-    not (DOCS.parent / "site" / "objects.inv").exists(), reason="no built site (mkdocs build)"
-)
+def _site_is_current() -> bool:
+    """A site built (``mkdocs build``) after the last change of the nav or of the API pages."""
+    inventory = DOCS.parent / "site" / "objects.inv"
+    sources = [DOCS.parent / "mkdocs.yml", DOCS / "api_pages.py"]
+    return inventory.exists() and all(
+        inventory.stat().st_mtime >= s.stat().st_mtime for s in sources
+    )
+
+
+@pytest.mark.skipif(not _site_is_current(), reason="no current built site (mkdocs build)")
 def test_every_public_name_has_an_entry_in_the_built_site():
     """In the site that ``mkdocs build`` wrote (``.ci/run`` builds it before the tests): every
     public name has an anchor (mkdocstrings leaves out names it cannot render, such as a
@@ -120,3 +127,33 @@ def _resolves_to(path: str, obj) -> bool:
         return _resolve(path) is obj
     except (ImportError, AttributeError):
         return False
+
+
+def _site_docstrings():
+    pytest.importorskip("griffe")  # the [docs] extra
+    spec = importlib.util.spec_from_file_location("site_docs", DOCS / "griffe_docstrings.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_site_docstrings_split_parameters_and_keep_the_rest():
+    split = _site_docstrings().split_parameter_lines
+    text = "Args:\n    t0, t1: start and end\n        times.\n    dt0: a step.\n\n"
+    text += "Returns:\n    x, y: z"
+    assert split(text) == (
+        "Args:\n    t0: start and end\n        times.\n    t1: start and end\n        times.\n"
+        "    dt0: a step.\n\nReturns:\n    x, y: z"
+    )
+
+
+def test_site_docstrings_roles_and_formulas():
+    module = _site_docstrings()
+    assert module.without_roles(":func:`spinax.euler.to_matrix` and :attr:`quaternion`") == (
+        "[`spinax.euler.to_matrix`][spinax.euler.to_matrix] and `quaternion`"
+    )
+    assert module.with_formulas("``q_{n+1} = q_n ⊗ Exp(h\n    ω_{n+½})``") == (
+        "$q_{n+1} = q_n ⊗ \\operatorname{Exp}(h ω_{n+½})$"
+    )
+    code = "``{prefix}_{k:05d}.vtk``"
+    assert module.with_formulas(code) == code  # a format string stays code
