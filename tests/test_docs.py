@@ -8,6 +8,7 @@ import re
 import types
 import zlib
 
+import jax
 import pytest
 
 import spinax
@@ -20,8 +21,10 @@ def _run_blocks(page):
     blocks = BLOCK.findall((DOCS / page).read_text())
     assert blocks
     namespace: dict = {"__name__": f"docs_{page}"}
-    for block in blocks:
-        exec(compile(block, f"docs/{page}", "exec"), namespace)
+    # A reader's JAX has the default promotion rules (the suite's conftest makes them strict).
+    with jax.numpy_dtype_promotion("standard"), jax.numpy_rank_promotion("allow"):
+        for block in blocks:
+            exec(compile(block, f"docs/{page}", "exec"), namespace)
 
 
 def test_conventions_page_runs():
@@ -31,6 +34,10 @@ def test_conventions_page_runs():
 def test_solvers_page_runs():
     """The page's diffeqsolve call runs pasted alone."""
     _run_blocks("solvers.md")
+
+
+def test_stepper_how_to_runs():  # one compilation of a 1,000-step scan, ~4 s
+    _run_blocks("stepper.md")
 
 
 @pytest.mark.slow  # five compilations of integrate (one per torque law), ~20 s on 2 idle cores
