@@ -11,12 +11,20 @@ from typing import Any, get_origin
 
 import diffrax as dfx
 import equinox as eqx
+import jax
 import jax.numpy as jnp
+import numpy as np
 from jaxtyping import Array, ArrayLike, Float, PyTree, Real
 
 from . import _components
 from ._components import Vec
-from ._shapes import as_inexact
+from ._integrate._checks import (
+    check_body_dtypes,
+    check_stepped_batch,
+    check_times,
+    checked_state,
+)
+from ._shapes import as_inexact, check_float_dtype, numpy_unless_traced, reject
 from .dynamics import RigidBodyTerm
 from .models import ComponentState, RigidBody, State
 from .models._validation import FINITE, validated
@@ -111,6 +119,7 @@ class Stepper(eqx.Module):
             )
         if not isinstance(body, RigidBody):
             raise ValueError(f"Stepper: body must be a spinax.RigidBody; got {type(body)}")
+        check_body_dtypes(body)
         dt = as_inexact(dt)
         if dt.ndim:
             raise ValueError(f"Stepper.dt must be a scalar; got shape {dt.shape}")
@@ -135,20 +144,40 @@ class Stepper(eqx.Module):
             state0: ``State(q, ω)``, ``q (*batch, 4)`` unit, ``ω (*batch, 3)`` body frame.
             t0: the start time (a scalar).
             args: passed to the torque law, as in ``integrate``.
+
+        Raises:
+            ValueError: as ``integrate`` for its ``state0`` and ``t0``: a non-finite ``t0``,
+                a body whose batch shape does not broadcast to ``state0``'s, and (concrete)
+                a body of ``state0`` with non-finite ``q`` or ``ω`` or a ``q`` that is not a
+                unit quaternion to 1e-5, naming the batch index. Traced, such a body starts
+                as NaN (and stays NaN), and no other body changes.
         """
         if not isinstance(state0, State):
             raise ValueError(f"Stepper.init: state0 must be a spinax.State; got {type(state0)}")
-        y0 = ComponentState.from_state(state0)
         dtype = state0.omega.dtype
-        t0 = jnp.asarray(t0, dtype)
+        t0 = numpy_unless_traced(t0, dtype)
         if t0.ndim:
             raise ValueError(f"Stepper.init: t0 must be a scalar; got shape {t0.shape}")
+        try:
+            check_times(t0, None, None)
+            check_stepped_batch(self.body, state0, t0, args)
+            state0 = checked_state(state0)
+        except ValueError as error:
+            raise ValueError(f"Stepper.init: {error}") from None
+        t0 = jnp.asarray(t0)
+        y0 = ComponentState.from_state(state0)
         n = jnp.zeros((), dtype)
         solver_state = self.solver.init(self.term, t0, self._time(t0, n + 1), y0, args)
         return StepperState(y0, t0, t0, n, solver_state)
 
     def step(self, s: StepperState, args: Any = None) -> StepperState:
-        """One step of ``dt`` with the body's torque law: ``solver.step`` from ``s.t``."""
+        """One step of ``dt`` with the body's torque law: ``solver.step`` from ``s.t``.
+
+        Raises:
+            ValueError: if ``s`` is not a ``StepperState`` (from ``init``, which checks the
+                state; a body that goes bad mid-run is NaN from then on, in itself only).
+        """
+        _check_stepper_state(s, "step")
         n = s.n + 1
         t1 = self._time(s.t0, n)
         y1, _, _, solver_state, _ = self.solver.step(
@@ -179,12 +208,16 @@ class Stepper(eqx.Module):
 
         Raises:
             ValueError: for a solver that is not a kick–drift–kick splitting, a torque of the
-                wrong shape or an unknown frame.
+                wrong shape or of a dtype other than float32/float64 (complex included), an
+                unknown frame, a non-finite ``fraction``, or (concrete) a torque with NaN or
+                infinite entries, naming the batch index. Traced, a bad ``fraction`` makes every
+                body NaN, a bad torque only its own body.
         """
+        _check_stepper_state(s, "kick")
         splitting = self._splitting()
         torque_body = self._torque_body(s.y, torque, frame)
         inertia = self.term.components.inertia
-        delta = jnp.asarray(fraction, self.dt.dtype) * self.dt
+        delta = _checked_fraction(fraction, self.dt.dtype, "kick") * self.dt
         momentum = splitting.kick(inertia.apply(s.y.omega), torque_body, delta)
         return eqx.tree_at(lambda x: x.y, s, ComponentState(s.y.q, inertia.solve(momentum)))
 
@@ -192,11 +225,13 @@ class Stepper(eqx.Module):
         """The splitting's free part (its ``drift``) over ``fraction·dt``; time advances by it.
 
         Raises:
-            ValueError: for a solver that is not a kick–drift–kick splitting.
+            ValueError: for a solver that is not a kick–drift–kick splitting, or a
+                non-finite ``fraction`` (traced: every body NaN).
         """
+        _check_stepper_state(s, "drift")
         splitting = self._splitting()
         body = self.term.components
-        fraction = jnp.asarray(fraction, self.dt.dtype)
+        fraction = _checked_fraction(fraction, self.dt.dtype, "drift")
         momentum = body.inertia.apply(s.y.omega)
         q, momentum = splitting.drift(body, fraction * self.dt, s.y.q, momentum)
         n = s.n + fraction
@@ -226,10 +261,16 @@ class Stepper(eqx.Module):
                 raise ValueError(
                     f"Stepper.kick: torque components must be three arrays; got {len(torque)}"
                 )
-            components = tuple(jnp.asarray(x, y.omega[0].dtype) for x in torque)
-            leading = jnp.broadcast_shapes(*(jnp.shape(x) for x in components))
+            components = tuple(_float_torque(x, y.omega[0].dtype) for x in torque)
+            try:
+                leading = jnp.broadcast_shapes(*(jnp.shape(x) for x in components))
+            except ValueError:
+                raise ValueError(
+                    "Stepper.kick: the torque's three components must broadcast together; got "
+                    f"shapes {[jnp.shape(x) for x in components]}"
+                ) from None
         else:
-            torque = jnp.asarray(torque, y.omega[0].dtype)
+            torque = _float_torque(torque, y.omega[0].dtype)
             if torque.ndim == 0 or torque.shape[-1] != 3:
                 raise ValueError(
                     f"Stepper.kick: torque must have shape (..., 3); got {torque.shape}"
@@ -246,6 +287,43 @@ class Stepper(eqx.Module):
                 f"state's {batch}"
             )
         components = tuple(jnp.broadcast_to(x, batch) for x in components)
+        components = _finite_torque(components)
         if frame == "global":
             return _components.rotate_inverse(y.q, components)
         return components
+
+
+def _check_stepper_state(s: StepperState, method: str) -> None:
+    if not isinstance(s, StepperState):
+        raise ValueError(
+            f"Stepper.{method}: s must be a StepperState (from Stepper.init); got {type(s)}"
+        )
+
+
+def _checked_fraction(fraction: Real[ArrayLike, ""], dtype, method: str) -> Real[Array, ""]:
+    """``fraction`` as a scalar of ``dtype``; ``ValueError`` if concrete and not finite, NaN
+    (so every body NaN: it is every body's step) if traced."""
+    fraction = numpy_unless_traced(fraction, dtype)
+    if fraction.ndim:
+        raise ValueError(f"Stepper.{method}: fraction must be a scalar; got shape {fraction.shape}")
+    bad = ~(jnp if isinstance(fraction, jax.core.Tracer) else np).isfinite(fraction)
+    return jnp.asarray(reject(fraction, bad, f"Stepper.{method}: fraction must be finite"))
+
+
+def _float_torque(x: ArrayLike, dtype) -> Array:
+    """A torque value of the state's ``dtype``; ``ValueError`` for complex and other dtypes
+    (a cast would drop the imaginary part with only a ``ComplexWarning``)."""
+    x = as_inexact(x)
+    check_float_dtype(x, "Stepper.kick: torque")
+    return x.astype(dtype)
+
+
+def _finite_torque(components: Vec) -> Vec:
+    """The torque's components, each ``(*batch,)``; a body with a NaN or infinite component is
+    a ``ValueError`` naming its batch index when concrete, NaN in that body when traced."""
+    finite = True
+    for x in components:
+        xp = jnp if isinstance(x, jax.core.Tracer) else np
+        finite = finite & xp.isfinite(numpy_unless_traced(x))
+    problem = "Stepper.kick: torque has NaN or infinite entries"
+    return tuple(reject(x, ~finite, problem) for x in components)

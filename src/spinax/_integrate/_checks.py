@@ -31,27 +31,92 @@ def checked_inputs(
     t0: Real[Array, ""],
     t1: Real[Array, ""],
     dt0: Real[Array, ""] | None,
+    args: Any = None,
 ) -> State:
-    """Check ``integrate``'s dtypes, times and initial state; return the state to integrate.
+    """Check ``integrate``'s dtypes, times, batch shapes and initial state; return the state
+    to integrate.
 
     Raises:
         ValueError: a dtype other than float32/float64 in ``body`` (``State`` checks its own
             at construction, models theirs, but a torque law may hold any array); a concrete time
-            that is NaN or infinite, a zero ``dt0`` or one whose sign is not that of
-            ``t1 − t0``; a concrete ``state0`` with an invalid body (see ``state_problems``).
+            that is NaN or infinite, a span ``t1 − t0`` that overflows, a zero ``dt0`` or one
+            whose sign is not that of ``t1 − t0``; a body whose batch shape does not broadcast
+            with the state's (``batch_shape``); a concrete ``state0`` with an invalid body
+            (see ``state_problems``).
 
     Returns:
         ``state0``, with the invalid bodies' ``q`` and ``ω`` set to NaN where they are traced.
     """
+    check_body_dtypes(body)
+    check_times(t0, t1, dt0)
+    batch_shape(body, state0, t0, args)
+    return checked_state(state0)
+
+
+def check_body_dtypes(body: RigidBody) -> None:
+    """``ValueError`` unless every floating array of ``body`` is float32 or float64."""
     for leaf in jtu.tree_leaves(body):
         if eqx.is_inexact_array(leaf):
             check_float_dtype(leaf, "body parameters")
-    check_times(t0, t1, dt0)
-    q, omega = state0.q, state0.omega
-    for bad, problem in state_problems(q, omega):
+
+
+def checked_state(state: State, name: str = "state0") -> State:
+    """``state`` after ``state_problems``: a ``ValueError`` naming ``name`` and the batch
+    indices when concrete, NaN in the invalid bodies' ``q`` and ``ω`` when traced."""
+    q, omega = state.q, state.omega
+    for bad, problem in state_problems(q, omega, name):
         q, omega = reject(q, bad, problem), reject(omega, bad, problem)
-    nothing_rejected = q is state0.q and omega is state0.omega  # always so when concrete
-    return state0 if nothing_rejected else State(q, omega)
+    nothing_rejected = q is state.q and omega is state.omega  # always so when concrete
+    return state if nothing_rejected else State(q, omega)
+
+
+def batch_shape(
+    body: RigidBody,
+    state: State,
+    t: Real[ArrayLike, ""] = 0.0,
+    args: Any = None,
+    names: tuple[str, str] = ("body", "state0"),
+) -> tuple[int, ...]:
+    """The batch shape of ``body`` and ``state`` together (broadcast), from the shape of
+    Euler's equations at ``(t, state)`` (``jax.eval_shape``: traced, not run).
+
+    Raises:
+        ValueError: naming both arguments and the shapes, when the body's parameters and the
+            state's batch (or two of the body's parameters, e.g. the laws of a torque sum) do
+            not broadcast together; JAX's own message would name neither.
+    """
+    try:
+        return jax.eval_shape(body.omega_dot, t, state, args).shape[:-1]
+    except (TypeError, ValueError) as error:
+        if "shape" not in str(error):
+            raise
+        shapes = ", ".join(
+            f"{jtu.keystr(path)[1:]} {leaf.shape}"
+            for path, leaf in jtu.tree_leaves_with_path(body)
+            if eqx.is_array(leaf) and leaf.ndim
+        )
+        raise ValueError(
+            f"{names[0]} and {names[1]} have batch shapes that do not broadcast together: "
+            f"{names[1]} has batch shape {state.batch_shape}, {names[0]}'s parameters have "
+            f"shapes {shapes or 'none'} ({str(error).splitlines()[0]})"
+        ) from None
+
+
+def check_stepped_batch(
+    body: RigidBody,
+    state: State,
+    t: Real[ArrayLike, ""] = 0.0,
+    args: Any = None,
+    names: tuple[str, str] = ("body", "state0"),
+) -> None:
+    """For a stepped run: ``ValueError`` unless the body's batch broadcasts to the state's
+    (a solver steps the state's arrays; only the closed forms widen a state to the body's)."""
+    shape = batch_shape(body, state, t, args, names)
+    if shape != state.batch_shape:
+        raise ValueError(
+            f"{names[0]}'s batch shape broadcasts {names[1]}'s {state.batch_shape} to {shape}: "
+            f"a solver steps {names[1]}'s bodies, so give {names[1]} the batch shape {shape}"
+        )
 
 
 def check_times(
@@ -69,6 +134,11 @@ def check_times(
             raise ValueError(f"{name} must be finite; got {x}")
     if value.get("dt0") == 0:
         raise ValueError("dt0 must be nonzero; got 0")
+    if "t0" in value and "t1" in value and not math.isfinite(value["t1"] - value["t0"]):
+        raise ValueError(
+            f"t1 − t0 must be finite; from t0 = {value['t0']:g} to t1 = {value['t1']:g} it "
+            "overflows (a span past the float range)"
+        )
     if len(value) == 3 and value["t1"] != value["t0"]:
         forwards = value["t1"] > value["t0"]
         if (value["dt0"] > 0) != forwards:
@@ -80,13 +150,13 @@ def check_times(
 
 
 def state_problems(
-    q: Real[Array, "*batch 4"], omega: Real[Array, "*batch 3"]
+    q: Real[Array, "*batch 4"], omega: Real[Array, "*batch 3"], name: str = "state0"
 ) -> list[tuple[Bool[ArrayLike, "*batch"], str]]:
     """``(bad, problem)`` pairs: which bodies of a state are invalid, and why.
 
     Computed with NumPy for concrete arrays (no compilation) and with ``jax.numpy`` for traced
     ones. The problems: NaN or infinite ``q`` or ``ω``, a zero ``q``, and ``||q| − 1|`` above
-    ``UNIT_TOLERANCE``.
+    ``UNIT_TOLERANCE``; each message starts with ``name`` (the argument).
     """
     xq = jnp if isinstance(q, jax.core.Tracer) else np
     q, omega = numpy_unless_traced(q), numpy_unless_traced(omega)
@@ -94,12 +164,12 @@ def state_problems(
         q_finite, omega_finite = _row_sums(q - q) == 0, _row_sums(omega - omega) == 0
         norm = xq.sqrt(xq.where(q_finite, _row_sums(q * q), 0))
     return [
-        (~q_finite, "state0.q has NaN or infinite entries"),
-        (~omega_finite, "state0.omega has NaN or infinite entries"),
-        (q_finite & (norm == 0), "state0.q is a zero quaternion"),
+        (~q_finite, f"{name}.q has NaN or infinite entries"),
+        (~omega_finite, f"{name}.omega has NaN or infinite entries"),
+        (q_finite & (norm == 0), f"{name}.q is a zero quaternion"),
         (
             q_finite & (norm != 0) & (xq.abs(norm - 1) > UNIT_TOLERANCE),
-            f"state0.q is not a unit quaternion (||q| − 1| > {UNIT_TOLERANCE}; normalise it "
+            f"{name}.q is not a unit quaternion (||q| − 1| > {UNIT_TOLERANCE}; normalise it "
             "with spinax.quaternion.normalize)",
         ),
     ]
@@ -135,7 +205,12 @@ def valid_bodies(
 
     Returns:
         ``(*batch,)`` booleans (the batch shape of the state and the body, broadcast).
+
+    Raises:
+        ValueError: when the body's and the state's batch shapes do not broadcast together
+            (naming both).
     """
+    batch_shape(body, state, t, args, names=("body", "state"))
     valid = jnp.all(jnp.isfinite(body.omega_dot(t, state, args)), axis=-1)
     for bad, _ in state_problems(state.q, state.omega):
         valid = valid & ~bad

@@ -14,7 +14,7 @@ from .._shapes import numpy_unless_traced
 from ..dynamics import imex_terms
 from ..models import RigidBody, State
 from ..solvers import Renormalise
-from ._checks import checked_inputs
+from ._checks import check_stepped_batch, checked_inputs
 from ._exact_path import exact_method, exact_solution
 from ._norms import per_body_control
 from ._representations import (
@@ -26,6 +26,7 @@ from ._representations import (
 _SAVE_T1 = dfx.SaveAt(t1=True)
 _ADJOINT = dfx.RecursiveCheckpointAdjoint()
 _NO_PROGRESS = dfx.NoProgressMeter()
+MAX_FIXED_STEPS = 2**31 - 1  # diffrax's step counters are int32 without x64
 
 
 def integrate(
@@ -102,12 +103,13 @@ def integrate(
         raise ValueError(f"state0 must be a spinax.State; got {type(state0)}")
     rep = parse_representation(representation)
     times = _as_times(t0, t1, dt0, state0.omega.dtype)
-    state0 = checked_inputs(body, state0, *times)
+    state0 = checked_inputs(body, state0, *times, args)
     if max_steps == "auto":
         max_steps = _fixed_step_count(t0, t1, dt0, stepsize_controller)
     method = exact_method(body, saveat) if _may_be_exact(solver, rep) else None
     if method is not None:
         return _exact(body, state0, *times[:2], saveat, args, method)
+    check_stepped_batch(body, state0, times[0], args)
     solver = _default_solver(rep) if solver is None else solver
     controller = per_body_control(
         _default_controller(stepsize_controller, times[2], state0.omega.dtype),
@@ -173,7 +175,12 @@ def _fixed_step_count(t0, t1, dt0, controller) -> int:
     when the step is fixed and the times are concrete numbers, else diffrax's usual 4096.
 
     Rounded up to a power of two: ``max_steps`` is static, so every new value compiles anew,
-    and runs over nearby step counts should share one program."""
+    and runs over nearby step counts should share one program.
+
+    Raises:
+        ValueError: naming ``dt0``, ``t0`` and ``t1`` when the count passes ``MAX_FIXED_STEPS``
+            (diffrax counts steps in int32 arrays; Python would raise ``OverflowError``).
+    """
     fixed = controller is None or isinstance(controller, dfx.ConstantStepSize)
     try:
         span, step = float(t1) - float(t0), float(dt0)
@@ -181,7 +188,13 @@ def _fixed_step_count(t0, t1, dt0, controller) -> int:
         return 4096
     if not fixed or not (math.isfinite(span) and math.isfinite(step)) or step == 0:
         return 4096
-    steps = math.ceil(abs(span / step) * (1 + 1e-12)) + 1
+    count = abs(span / step) * (1 + 1e-12)
+    if not count < MAX_FIXED_STEPS:  # also an infinite quotient (dt0 = 1e-320)
+        raise ValueError(
+            f"dt0 = {step:g} from t0 = {float(t0):g} to t1 = {float(t1):g} is {count:.3g} fixed "
+            f"steps, past the {MAX_FIXED_STEPS:,} that a run can count; use a larger dt0"
+        )
+    steps = math.ceil(count) + 1
     return max(4096, 1 << (steps - 1).bit_length())
 
 
