@@ -15,6 +15,7 @@ Every problem with a file is a one-line ``ValueError`` that starts with the file
 
 import csv
 import io
+import math
 import os
 import zipfile
 import zlib
@@ -145,6 +146,9 @@ def load_trajectory(path: str | os.PathLike) -> dict[str, np.ndarray]:
         _shaped(out["t"], out["q"], out.get("omega"))
     except ValueError as error:
         raise ValueError(f"{path}: {error}") from None
+    except (MemoryError, RecursionError, ArithmeticError, LookupError) as error:  # a safety net
+        problem = f"{type(error).__name__}: {str(error).splitlines()[0] if str(error) else ''}"
+        raise ValueError(f"{path}: cannot be read as a trajectory ({problem})") from None
     return out
 
 
@@ -154,13 +158,15 @@ def _parse_npz(raw: bytes) -> dict[str, np.ndarray]:
     if not raw.startswith(_ZIP_MAGIC):
         raise ValueError("not an NPZ archive (no zip signature)")
     try:
-        archive = np.load(io.BytesIO(raw), allow_pickle=False)
-    except (zipfile.BadZipFile, EOFError, ValueError, OSError) as error:
+        archive = zipfile.ZipFile(io.BytesIO(raw))
+    except (zipfile.BadZipFile, EOFError, ValueError, OSError, NotImplementedError) as error:
         raise ValueError(f"a truncated or corrupt NPZ archive ({error})") from None
     with archive:
-        if "conventions" not in archive.files:
+        files = {name.removesuffix(".npy"): name for name in archive.namelist()}
+        if "conventions" not in files:
             raise ValueError("not a spinax trajectory (no 'conventions' entry)")
-        out = {k: _member(archive, k) for k in ("conventions", "t", "q", "omega") if k in archive}
+        keys = ("conventions", "t", "q", "omega")
+        out = {k: _member(archive, files[k], k) for k in keys if k in files}
     conventions = str(out.pop("conventions"))
     if not conventions.startswith(("spinax trajectory v2", _V1)):
         raise ValueError(f"unknown trajectory format {conventions[:40]!r}")
@@ -174,13 +180,55 @@ def _parse_npz(raw: bytes) -> dict[str, np.ndarray]:
     return out
 
 
-def _member(archive, key: str) -> np.ndarray:
+def _member(archive: zipfile.ZipFile, name: str, key: str) -> np.ndarray:
+    """The array ``key`` of an NPZ archive, read without trusting its header.
+
+    The ``.npy`` header is parsed first, and its declared size checked against the bytes the
+    archive holds for it, so a forged or corrupt shape (``(10**12, 4)``) is refused before
+    anything is allocated; object arrays are refused (reading them would unpickle); the data
+    is read in full, so that the zip's CRC-32 check runs.
+    """
+    info = archive.getinfo(name)
     try:
-        return np.asarray(archive[key])
-    except ValueError:  # an object array: reading it would unpickle, which is never done
-        raise ValueError(f"array {key!r} holds Python objects, not numbers") from None
-    except (zipfile.BadZipFile, zlib.error, EOFError, OSError) as error:
+        with archive.open(info) as f:
+            shape, fortran, dtype = _read_header(f, key)
+            if dtype.hasobject:
+                raise ValueError(f"array {key!r} holds Python objects, not numbers")
+            declared = math.prod(shape) * dtype.itemsize
+            available = info.file_size - f.tell()
+            if declared != available:
+                raise ValueError(
+                    f"array {key!r} has a corrupt header: it declares shape {shape} of {dtype} "
+                    f"({declared:,} bytes), and the archive holds {max(available, 0):,}"
+                )
+            data = f.read(declared)
+            if len(data) != declared or f.read(1):
+                raise ValueError(f"array {key!r} is truncated or corrupt (short data)")
+    except (zipfile.BadZipFile, zlib.error, EOFError, OSError, NotImplementedError) as error:
         raise ValueError(f"array {key!r} is truncated or corrupt ({error})") from None
+    array = np.frombuffer(bytearray(data), dtype)  # a writable copy, as np.load gives
+    return array.reshape(shape[::-1]).T if fortran else array.reshape(shape)
+
+
+def _read_header(f, key: str):
+    """``(shape, fortran_order, dtype)`` of a ``.npy`` header; ``ValueError`` naming ``key``
+    when it cannot be parsed (numpy's own errors would be mistaken for object arrays)."""
+    readers = {
+        (1, 0): np.lib.format.read_array_header_1_0,
+        (2, 0): np.lib.format.read_array_header_2_0,
+    }
+    try:
+        version = np.lib.format.read_magic(f)
+    except ValueError:
+        raise ValueError(f"array {key!r} is not a .npy array (no .npy signature)") from None
+    if version not in readers:
+        raise ValueError(f"array {key!r} has an unknown .npy format version {version}")
+    try:
+        shape, fortran, dtype = readers[version](f)
+    except Exception as error:  # numpy parses the header as Python literals: any error
+        problem = str(error).splitlines()[0][:120] if str(error) else type(error).__name__
+        raise ValueError(f"array {key!r} has a corrupt header ({problem})") from None
+    return shape, fortran, dtype
 
 
 def _parse_csv(raw: bytes) -> dict[str, np.ndarray]:
@@ -193,7 +241,10 @@ def _parse_csv(raw: bytes) -> dict[str, np.ndarray]:
         raise ValueError("no header row")
     if len(lines) < 2:
         raise ValueError("no data rows")
-    names = [n.strip() for n in next(csv.reader([lines[0]]))]
+    try:
+        names = [n.strip() for n in next(csv.reader([lines[0]]))]
+    except csv.Error as error:  # e.g. a field past csv.field_size_limit() (131,072 characters)
+        raise ValueError(f"unreadable header row ({error})") from None
     if len(set(names)) != len(names):
         raise ValueError(f"repeated column names {names}")
     try:
@@ -221,6 +272,9 @@ def _parse_csv(raw: bytes) -> dict[str, np.ndarray]:
     omega = np.stack([col[c] for c in _OMEGA_COLUMNS], axis=-1) if present else None
     t = col["t"]
     if "body" in col:
+        if not np.all(np.isfinite(col["body"])):
+            row = int(np.argmin(np.isfinite(col["body"])))
+            raise ValueError(f"column 'body' is NaN or infinite in data row {row + 1}")
         bodies = np.unique(col["body"])
         counts = {float(b): int(np.sum(col["body"] == b)) for b in bodies}
         if len(set(counts.values())) != 1:
