@@ -48,6 +48,7 @@ _INERTIA_KINDS = ("moments", "tensor", "sphere", "transverse")
 _RANKS = {"moments": 1, "tensor": 2, "value": 1, "offset": 1, "g": 1}  # axes per body
 _TABLES = ("name", "description", "inertia", "torque", "initial", "time", "solver", "output")
 SUFFIXES = {"path": (".npz", ".csv"), "extxyz": (".xyz", ".extxyz"), "vtk": ()}
+MAX_COUNT = 2**31 - 1  # steps and saved times: diffrax counts in int32 (integrate's limit too)
 
 
 class SceneError(ValueError):
@@ -233,13 +234,19 @@ def _times(table: dict) -> tuple[float, float, int] | np.ndarray:
         ts = _array(table["ts"], "time.ts", ())
         if ts.ndim != 1 or ts.size < 2 or not np.all(np.diff(ts) > 0):
             raise SceneError("time.ts", "must be a list of at least 2 increasing times")
+        if not math.isfinite(ts[-1] - ts[0]):
+            raise SceneError("time.ts", f"the span overflows (from {ts[0]:g} to {ts[-1]:g})")
         return ts
     t0, t1 = _number(table, "t0", "time.t0"), _number(table, "t1", "time.t1")
     if not t1 > t0:
         raise SceneError("time.t1", f"must be after t0 = {t0}")
+    if not math.isfinite(t1 - t0):
+        raise SceneError("time.t1", f"t1 − t0 overflows (from t0 = {t0:g} to t1 = {t1:g})")
     saves = table.get("saves", 101)
-    if not isinstance(saves, int) or isinstance(saves, bool) or saves < 2:
-        raise SceneError("time.saves", f"must be an integer >= 2, got {shown(saves)}")
+    if not isinstance(saves, int) or isinstance(saves, bool) or not 2 <= saves <= MAX_COUNT:
+        raise SceneError(
+            "time.saves", f"must be an integer from 2 to {MAX_COUNT:,}, got {shown(saves)}"
+        )
     return t0, t1, saves  # allocated later: a huge count is refused by the work estimate
 
 
@@ -254,9 +261,26 @@ def _positive_number(table: dict, key: str, default: float | None, field: str) -
 
 def _max_steps(table: dict) -> int:
     value = table.get("max_steps", 100_000)
-    if not isinstance(value, int) or isinstance(value, bool) or value < 1:
-        raise SceneError("solver.max_steps", f"must be a positive integer, got {shown(value)}")
+    if not isinstance(value, int) or isinstance(value, bool) or not 1 <= value <= MAX_COUNT:
+        raise SceneError(
+            "solver.max_steps", f"must be an integer from 1 to {MAX_COUNT:,}, got {shown(value)}"
+        )
     return value
+
+
+def _fixed_steps(times: tuple | np.ndarray, dt: float | None) -> None:
+    """``SceneError`` when ``solver.dt`` gives more fixed steps than a run can count (an
+    infinite count included: ``dt = 1e-320``), so the work estimate is a finite number."""
+    if dt is None:
+        return
+    t0, t1 = (times[0], times[1]) if isinstance(times, tuple) else (times[0], times[-1])
+    count = (float(t1) - float(t0)) / dt
+    if not count <= MAX_COUNT:
+        raise SceneError(
+            "solver.dt",
+            f"dt = {dt:g} from t0 = {float(t0):g} to t1 = {float(t1):g} is {count:.3g} fixed "
+            f"steps, past the {MAX_COUNT:,} a run can count",
+        )
 
 
 def _initial(table: dict, inertia: dict, torque: dict) -> tuple[np.ndarray, np.ndarray]:
@@ -304,6 +328,8 @@ def parse_scene(raw: dict[str, Any], default_name: str = "scene") -> Scene:
             raise SceneError(f"output.{key}", f"must be a path string, got {shown(value)}")
         if problem := suffix_problem(value, key):
             raise SceneError(f"output.{key}", problem)
+    dt = _positive_number(solver, "dt", None, "solver.dt")
+    _fixed_steps(ts, dt)
     scene_name = raw.get("name", default_name)
     if not isinstance(scene_name, str) or not scene_name:
         raise SceneError("name", f"must be a string, got {shown(scene_name)}")
@@ -315,7 +341,7 @@ def parse_scene(raw: dict[str, Any], default_name: str = "scene") -> Scene:
         omega0=omega0,
         times=ts,
         solver=name,
-        dt=_positive_number(solver, "dt", None, "solver.dt"),
+        dt=dt,
         rtol=_positive_number(solver, "rtol", 1e-8, "solver.rtol"),
         atol=_positive_number(solver, "atol", 1e-8, "solver.atol"),
         max_steps=_max_steps(solver),

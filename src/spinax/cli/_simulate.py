@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ._outputs import plan_outputs, write_outputs
-from ._scene import Scene, SceneError, parse_scene, read_scene_file
+from ._scene import MAX_COUNT, Scene, SceneError, parse_scene, read_scene_file
 from ._work import estimate, progress_meter
 
 _DIFFRAX_SOLVERS = ("Tsit5", "Dopri5", "Dopri8", "Bosh3", "Heun", "Midpoint", "Ralston", "Euler")
@@ -75,8 +75,14 @@ def _torque(scene: Scene):
 
 
 def solver_from_name(name: str):
-    """``None`` for ``"auto"``, a ``spinax.solvers`` class by name, or a diffrax solver wrapped
-    in ``Renormalise`` (it does not keep ``|q| = 1`` by itself)."""
+    """``None`` for ``"auto"``, a ``spinax.solvers`` class by name, or a diffrax solver.
+
+    Every solver the command runs keeps ``|q| = 1``: the rotation solvers
+    (``spinax.solvers.AbstractRotationSolver``) by construction or their own projection, and
+    the others (``RK4``, every diffrax solver), whose ``|q|`` drifts (past the writer's 1e-6
+    over a run at ``dt = 0.1``), are wrapped in ``Renormalise``. So a finished run is never
+    refused at write time for a drift the command caused.
+    """
     import inspect
 
     import diffrax as dfx
@@ -88,10 +94,15 @@ def solver_from_name(name: str):
     own = {
         n: c
         for n, c in vars(solvers).items()
-        if inspect.isclass(c) and not n.startswith("Abstract") and n != "SlerpInterpolation"
+        if inspect.isclass(c)
+        and issubclass(c, dfx.AbstractSolver)
+        and not n.startswith("Abstract")
+        and c is not Renormalise  # a wrapper, not a solver to name
     }
     if name in own:
-        return own[name]()
+        solver = own[name]()
+        rotation = isinstance(solver, solvers.AbstractRotationSolver)
+        return solver if rotation else Renormalise(solver)
     if name in _DIFFRAX_SOLVERS:
         return Renormalise(getattr(dfx, name)())
     known = ", ".join(["auto", *sorted(own), *_DIFFRAX_SOLVERS])
@@ -128,7 +139,7 @@ def simulate(scene: Scene, progress_meter=None) -> Run:
         max_steps = scene.max_steps
     else:
         controller = dfx.ConstantStepSize()
-        max_steps = max(4096, math.ceil((t1 - t0) / scene.dt) + 16)
+        max_steps = min(MAX_COUNT, max(4096, math.ceil((t1 - t0) / scene.dt) + 16))
     start = time.perf_counter()
     try:
         sol = integrate(
