@@ -100,6 +100,34 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _interruptible(command):
+    """Ctrl-C at any moment (imports, compilation, stepping, writing): one line on stderr and
+    exit status 130. Run as the command (``argv`` None), the process then ends at once
+    (``os._exit``): every file is already safe (written whole or not at all), and an interpreter
+    teardown during an interrupted XLA compilation can crash with a segmentation fault."""
+    import functools
+
+    @functools.wraps(command)
+    def main(argv: list[str] | None = None) -> int:
+        try:
+            status = command(argv)
+        except KeyboardInterrupt:
+            print("spinax: interrupted", file=sys.stderr)
+            status = 130
+        if status == 130 and argv is None:
+            import os
+            import signal
+
+            signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C changes nothing
+            for stream in (sys.stdout, sys.stderr):
+                stream.flush()
+            os._exit(130)
+        return status
+
+    return main
+
+
+@_interruptible
 def main(argv: list[str] | None = None) -> int:
     """Run the ``spinax`` command with ``argv`` (default ``sys.argv[1:]``); returns the exit
     status: 0 on success, 1 on bad input (with a message on stderr), 2 on bad usage."""

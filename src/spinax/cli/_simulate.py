@@ -16,6 +16,7 @@ from ._outputs import plan_outputs, write_outputs
 from ._scene import MAX_COUNT, Scene, SceneError, parse_scene, read_scene_file
 from ._work import estimate, progress_meter
 
+_NOT_WRITING = object()
 _DIFFRAX_SOLVERS = ("Tsit5", "Dopri5", "Dopri8", "Bosh3", "Heun", "Midpoint", "Ralston", "Euler")
 
 
@@ -275,6 +276,7 @@ def run_simulate(
     if scene_or_file is None:
         print("spinax simulate: give a scene file or a built-in name (--list)", file=sys.stderr)
         return 2
+    before = _NOT_WRITING  # the trajectory file's identity before writing: was it replaced?
     try:
         scene, scene_file = _load(scene_or_file)
         outputs = plan_outputs(scene, scene_file, path=out, extxyz=extxyz, vtk=vtk)
@@ -284,9 +286,12 @@ def run_simulate(
         if work.long and not quiet:
             print(f"spinax simulate: {scene.name}: {work.describe()}", file=sys.stderr)
         run = simulate(scene, progress_meter(work, quiet))
+        before = _identity(outputs.trajectory)
         write_outputs(outputs, run.t, run.q, run.omega)
-    except KeyboardInterrupt:
-        print(f"spinax simulate: {scene_or_file}: interrupted; nothing written", file=sys.stderr)
+    except KeyboardInterrupt:  # old outputs intact, or all replaced (spinax.io's all_or_none)
+        written = before is not _NOT_WRITING and _identity(outputs.trajectory) != before
+        what = "after writing its outputs" if written else "nothing written"
+        print(f"spinax simulate: {scene_or_file}: interrupted; {what}", file=sys.stderr)
         return 130
     except Exception as error:  # every failure is one line, never a traceback
         print(f"spinax simulate: {scene_or_file}: {_described(error)}", file=sys.stderr)
@@ -296,6 +301,15 @@ def run_simulate(
         frames = f" ({run.t.size} VTK frames)" if path == outputs.vtk else ""
         print(f"  wrote {path}{frames}")
     return 0
+
+
+def _identity(path: Path) -> tuple[int, int] | None:
+    """``(inode, mtime)`` of ``path``, or ``None`` if absent: a rename over it changes it."""
+    try:
+        status = path.stat()
+    except OSError:
+        return None
+    return status.st_ino, status.st_mtime_ns
 
 
 def _described(error: Exception) -> str:

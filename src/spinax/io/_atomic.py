@@ -7,7 +7,8 @@ system). An exception removes the temporary and leaves the destination untouched
 killed mid-write (``SIGKILL``, power loss) cannot clean up, so the next write to the same
 destination removes the temporaries of processes that no longer run. Inside
 :func:`all_or_none` the renames wait until the block ends: a group of files is replaced
-together, or not at all.
+together, or not at all; a Ctrl-C (``SIGINT``) during their renames takes effect after the
+last one.
 """
 
 import contextlib
@@ -15,6 +16,8 @@ import contextvars
 import glob
 import os
 import secrets
+import signal
+import threading
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -49,6 +52,23 @@ def _remove_stale(path: Path) -> None:
 def _discard(temporary: Path) -> None:
     with contextlib.suppress(FileNotFoundError):
         temporary.unlink()
+
+
+@contextlib.contextmanager
+def _interrupt_after() -> Iterator[None]:
+    """A Ctrl-C (``SIGINT``) during the block is raised when it ends, so that the block is not
+    split by it. Only the main thread runs Python signal handlers; elsewhere, no change."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught: list[int] = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: caught.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if caught:
+        signal.raise_signal(signal.SIGINT)  # now handled as it would have been
 
 
 @contextlib.contextmanager
@@ -99,10 +119,11 @@ def all_or_none() -> Iterator[None]:
         raise
     finally:
         _pending.reset(token)
-    for k, (temporary, path) in enumerate(pending):
-        try:
-            os.replace(temporary, path)
-        except BaseException:
-            for rest, _ in pending[k:]:
-                _discard(rest)
-            raise
+    with _interrupt_after():
+        for k, (temporary, path) in enumerate(pending):
+            try:
+                os.replace(temporary, path)
+            except BaseException:
+                for rest, _ in pending[k:]:
+                    _discard(rest)
+                raise
