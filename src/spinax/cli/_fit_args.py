@@ -2,8 +2,31 @@
 usage errors answer without importing JAX."""
 
 import argparse
+import math
 
 MODEL_NAMES = ("physical", "principal", "tensor")  # spinax.fit.cli.MODELS, sorted
+
+
+def _positive(text: str) -> float:
+    """A finite number > 0 (a noise level divides the weights: zero is no noise model)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0; got {text!r}")
+    return value
+
+
+def _count(text: str) -> int:
+    """An integer >= 0."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0; got {text!r}")
+    return value
 
 
 def parser() -> argparse.ArgumentParser:
@@ -35,7 +58,7 @@ def parser() -> argparse.ArgumentParser:
     )
     parser.add_argument(
         "--noise",
-        type=float,
+        type=_positive,
         default=None,
         metavar="DEG",
         help="orientation noise, degrees per axis, for the standard errors (default: "
@@ -43,12 +66,17 @@ def parser() -> argparse.ArgumentParser:
     )
     parser.add_argument(
         "--omega-noise",
-        type=float,
+        type=_positive,
         default=None,
         metavar="RAD_PER_S",
         help="noise of measured omega; when given (with --noise) omega enters the loss",
     )
-    parser.add_argument("--steps", type=int, default=100, help="Adam steps before the polish")
-    parser.add_argument("--plot", metavar="PNG", help="write observed vs fitted orientations")
+    parser.add_argument("--steps", type=_count, default=100, help="Adam steps before the polish")
+    parser.add_argument(
+        "--plot",
+        metavar="PNG",
+        help="write observed vs fitted orientations (any suffix matplotlib writes: .png, .pdf, "
+        ".svg, ...; checked before the fit, into an existing directory)",
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress bar or messages")
     return parser

@@ -10,6 +10,7 @@ line on stderr naming the file and the problem, exit status 1; while it compiles
 """
 
 import contextlib
+import os
 import sys
 import threading
 import time
@@ -74,9 +75,14 @@ def _initial_omega(t: np.ndarray, q: np.ndarray) -> np.ndarray:
 
 
 def _model(args, data: Observations, raw: dict) -> Model:
-    guess = np.array([float(x) for x in args.guess.split(",")])
-    if guess.shape != (3,):
-        raise ValueError(f"--guess needs three moments I1,I2,I3; got {args.guess!r}")
+    try:
+        guess = np.array([float(x) for x in args.guess.split(",")])
+    except ValueError:
+        guess = np.array([])
+    if guess.shape != (3,) or not np.all(np.isfinite(guess) & (guess > 0)):
+        raise ValueError(
+            f"--guess needs three moments I1,I2,I3 (positive numbers); got {args.guess!r}"
+        )
     batch = data.batch_shape
     guess = np.broadcast_to(guess, (*batch, 3))
     inertia = MODELS[args.model].from_inertia(jnp.asarray(guess))
@@ -123,30 +129,66 @@ def _plot(path: str, data: Observations, fitted: Model) -> None:
     plt.close(figure)
 
 
+def _plot_problem(path: str) -> str | None:
+    """Why ``--plot path`` cannot be written (checked before the fit), or ``None``."""
+    from pathlib import Path
+
+    try:
+        import matplotlib  # noqa: F401
+        from matplotlib.figure import Figure
+    except ImportError:
+        return "--plot needs matplotlib (pip install matplotlib)"
+    suffix = Path(path).suffix.lower()[1:]
+    known = Figure().canvas.get_supported_filetypes()
+    if suffix not in known:
+        return f"--plot {path!r}: unknown image format {suffix!r} (one of {', '.join(known)})"
+    directory = Path(path).parent
+    if Path(path).is_dir():
+        return f"--plot {path!r} is a directory"
+    if not directory.is_dir():
+        return f"--plot {path!r}: directory {str(directory)!r} does not exist"
+    if not os.access(directory, os.W_OK | os.X_OK):
+        return f"--plot {path!r}: cannot write in directory {str(directory)!r}"
+    return None
+
+
+def _one_line(file: str, error: BaseException) -> str:
+    """A failure as one line naming the file (``load_trajectory``'s messages start with it)."""
+    if isinstance(error, OSError):
+        problem = error.strerror or str(error)
+    elif isinstance(error, ValueError):
+        problem = str(error).splitlines()[0] if str(error) else "ValueError"
+    else:
+        first = str(error).splitlines()[0] if str(error) else ""
+        problem = f"{type(error).__name__}: {first}"
+    where = "" if problem.startswith(str(file)) else f"{file}: "
+    return f"spinax fit: {where}{problem}"
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Run ``spinax fit``; returns the exit status (0 success, 1 bad input or missing plotter)."""
+    """Run ``spinax fit``; returns the exit status (0 success, 1 bad input, a missing plotter
+    or a bad ``--plot`` destination, each one line on stderr and never a traceback; 2 bad
+    usage)."""
     args = parser().parse_args(argv)
-    if args.plot is not None:
-        try:
-            import matplotlib  # noqa: F401
-        except ImportError:
-            print("spinax fit: --plot needs matplotlib (pip install matplotlib)", file=sys.stderr)
-            return 1
+    if args.plot is not None and (problem := _plot_problem(args.plot)) is not None:
+        print(f"spinax fit: {problem}", file=sys.stderr)
+        return 1
+    try:
+        return _fit_file(args)
+    except Exception as error:  # every failure is one line, never a traceback
+        print(_one_line(args.file, error), file=sys.stderr)
+        return 1
+
+
+def _fit_file(args) -> int:
+    """Read, fit, report and plot; raises on bad input (``main`` prints it as one line)."""
     jax.config.update("jax_enable_x64", True)
     from ..io import load_trajectory
 
-    try:
-        raw = _bodies_first(load_trajectory(args.file))
-        omega = raw.get("omega") if args.omega_noise is not None else None
-        data = Observations(raw["t"], raw["q"], omega)
-        model = _model(args, data, raw)
-    except OSError as error:
-        print(f"spinax fit: {args.file}: {error.strerror or error}", file=sys.stderr)
-        return 1
-    except ValueError as error:  # load_trajectory's messages start with the file's name
-        where = "" if str(error).startswith(str(args.file)) else f"{args.file}: "
-        print(f"spinax fit: {where}{str(error).splitlines()[0]}", file=sys.stderr)
-        return 1
+    raw = _bodies_first(load_trajectory(args.file))
+    omega = raw.get("omega") if args.omega_noise is not None else None
+    data = Observations(raw["t"], raw["q"], omega)
+    model = _model(args, data, raw)
     noise = None if args.noise is None else float(np.deg2rad(args.noise))
     loss = Loss()
     if omega is not None and noise is not None:
