@@ -353,3 +353,43 @@ def test_valid_bodies_finds_every_kind_of_bad_body():
         [False, True, False, False, False, False],
     )
     np.testing.assert_array_equal(spinax.valid_bodies(BODY, _state()), [True] * 4)
+
+
+# --- overflows, spans and batch mismatches (issue 28) ---
+
+_ONE = spinax.State(jnp.array([0.6, 0.0, 0.8, 0.0]), jnp.array([0.2, -0.7, 1.3]))
+_BODY = spinax.RigidBody(spinax.PrincipalMoments(jnp.array([1.2, 1.9, 2.6])))
+
+
+@pytest.mark.parametrize(
+    ("t0", "t1", "dt0", "names"),
+    [
+        (0.0, 2.0, 1e-300, ("dt0 = 1e-300", "2e+300 fixed steps")),
+        (0.0, 1.0, 5e-324, ("dt0 = 4.94066e-324", "inf fixed steps")),  # a subnormal
+        (0.0, 1e308, 1.0, ("dt0 = 1", "t1 = 1e+308")),
+        (-1e308, 1e308, 1.0, ("t1 − t0 must be finite", "t0 = -1e+308 to t1 = 1e+308")),
+        (-1e308, 1e308, None, ("t1 − t0 must be finite",)),
+    ],
+)
+def test_overflowing_steps_and_spans_are_one_line_value_errors(t0, t1, dt0, names):
+    solver = spinax.solvers.RK4() if dt0 is not None else None
+    with pytest.raises(ValueError) as caught:
+        spinax.integrate(_BODY, _ONE, t0, t1, dt0, solver=solver)
+    message = str(caught.value)
+    assert all(name in message for name in names) and "\n" not in message, message
+
+
+def test_batch_mismatch_between_body_and_state_names_both_arguments():
+    body = spinax.RigidBody(spinax.PrincipalMoments(jnp.tile(jnp.array([1.2, 1.9, 2.6]), (3, 1))))
+    state = spinax.State(jnp.tile(_ONE.q, (2, 1)), jnp.tile(_ONE.omega, (2, 1)))
+    for call, names in (
+        (lambda: spinax.integrate(body, state, 0.0, 1.0, 0.1, solver=spinax.solvers.RK4()),
+         "body and state0"),
+        (lambda: spinax.integrate(body, state, 0.0, 1.0), "body and state0"),  # exact path
+        (lambda: spinax.valid_bodies(body, state), "body and state"),
+    ):  # fmt: skip
+        with pytest.raises(ValueError) as caught:
+            call()
+        message = str(caught.value)
+        assert message.startswith(names) and "batch shape (2,)" in message, message
+        assert "inertia.moments (3, 3)" in message and "\n" not in message

@@ -2,8 +2,10 @@
 clear line for every unreadable file, the umask's mode, no temporary left behind, all or none."""
 
 import os
+import signal
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -151,3 +153,35 @@ def test_all_or_none(tmp_path, rng):
     np.testing.assert_array_equal(io.load_trajectory(a)["q"], new_q)
     assert b.read_text().startswith("2\n")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.npz", "b.xyz"]
+
+
+def test_npz_members_in_any_layout_numpy_writes_are_read_as_numpy_reads_them(tmp_path, rng):
+    """The reader checks each header itself; Fortran order and big-endian data still load."""
+    t, q = np.linspace(0, 1, 7), _unit(rng, (7, 3))
+    path = tmp_path / "layouts.npz"
+    conventions = np.array(io.CONVENTIONS)
+    np.savez(path, t=t.astype(">f8"), q=np.asfortranarray(q), conventions=conventions)
+    loaded = io.load_trajectory(path)
+    np.testing.assert_array_equal(loaded["q"], q)
+    np.testing.assert_array_equal(loaded["t"], t)
+    loaded["q"][0, 0, 0] = 2.0  # writable, as np.load's arrays are
+
+
+def test_a_sigint_during_the_renames_of_all_or_none_waits_for_the_last(tmp_path, monkeypatch):
+    t, q = np.linspace(0, 1, 3), _unit(np.random.default_rng(3), (3,))
+    a, b = tmp_path / "a.npz", tmp_path / "b.npz"
+    for path in (a, b):
+        path.write_bytes(b"old")
+    replace = os.replace
+
+    def interrupted_replace(source, destination):
+        replace(source, destination)
+        if Path(destination) == a:  # Ctrl-C between the two renames
+            os.kill(os.getpid(), signal.SIGINT)
+
+    monkeypatch.setattr(os, "replace", interrupted_replace)
+    with pytest.raises(KeyboardInterrupt), all_or_none():
+        io.save_trajectory(a, t, q)
+        io.save_trajectory(b, t, q)
+    assert a.read_bytes()[:2] == b.read_bytes()[:2] == b"PK"  # both replaced, none split
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.npz", "b.npz"]

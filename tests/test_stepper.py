@@ -351,3 +351,37 @@ def test_bad_solver_body_and_state_are_value_errors():
         stepper.init((STATE0.q, STATE0.omega))
     with pytest.raises(ValueError, match="IMEX"):
         spinax.Stepper(dfx.KenCarp4(), heavy_top(), 0.1)
+
+
+def _three_bodies(q1_scale: float, q2_scale: float) -> spinax.State:
+    """Three bodies with STATE0's ω: body 0's ``q`` unit, bodies 1 and 2 scaled."""
+    q = jnp.stack([STATE0.q, q1_scale * STATE0.q, q2_scale * STATE0.q])
+    return spinax.State(q, jnp.tile(STATE0.omega, (3, 1)))
+
+
+@pytest.mark.parametrize("case", TIERED)
+def test_traced_bad_bodies_become_nan_in_themselves_only(case):
+    """Under jit, a zero q (body 1) and a norm-2 q (body 2) start as NaN and stay NaN; body 0
+    is bit for bit what it is beside two good bodies (the same compiled program)."""
+    stepper = spinax.Stepper(case[1](), heavy_top(amplitude=0.5), jnp.asarray(0.01))
+    steps = jnp.asarray(3)
+    bad, _ = stepped(stepper, _three_bodies(0.0, 2.0), jnp.asarray(0.3), steps)
+    good, _ = stepped(stepper, _three_bodies(1.0, 1.0), jnp.asarray(0.3), steps)
+    for bad_x, good_x in ((bad.q, good.q), (bad.omega, good.omega)):
+        assert bool(jnp.all(jnp.isnan(bad_x[1:])))
+        np.testing.assert_array_equal(bad_x[0], good_x[0])
+        assert bool(jnp.all(jnp.isfinite(good_x)))
+
+
+def test_traced_nan_torque_in_a_kick_is_nan_in_its_body_only():
+    stepper = spinax.Stepper(solvers.NoSquish(), heavy_top(), jnp.asarray(0.01))
+    state = _three_bodies(1.0, 1.0)
+
+    def model(mask):
+        return lambda s: gravity_by_hand(s) * mask[:, None]
+
+    bad = kicked(stepper, model(jnp.array([1.0, jnp.nan, 1.0])), state, jnp.asarray(3))
+    good = kicked(stepper, model(jnp.array([1.0, 1.0, 1.0])), state, jnp.asarray(3))
+    assert bool(jnp.all(jnp.isnan(bad.omega[1]))) and bool(jnp.all(jnp.isnan(bad.q[1])))
+    np.testing.assert_array_equal(bad.q[::2], good.q[::2])
+    np.testing.assert_array_equal(bad.omega[::2], good.omega[::2])

@@ -232,9 +232,11 @@ def _times(table: dict) -> tuple[float, float, int] | np.ndarray:
     _unknown(table, ("t0", "t1", "saves", "ts"), "time")
     if "ts" in table:
         ts = _array(table["ts"], "time.ts", ())
-        if ts.ndim != 1 or ts.size < 2 or not np.all(np.diff(ts) > 0):
+        with np.errstate(over="ignore"):  # an infinite difference is still increasing
+            increasing = ts.ndim == 1 and ts.size >= 2 and np.all(np.diff(ts) > 0)
+        if not increasing:
             raise SceneError("time.ts", "must be a list of at least 2 increasing times")
-        if not math.isfinite(ts[-1] - ts[0]):
+        if not math.isfinite(float(ts[-1]) - float(ts[0])):
             raise SceneError("time.ts", f"the span overflows (from {ts[0]:g} to {ts[-1]:g})")
         return ts
     t0, t1 = _number(table, "t0", "time.t0"), _number(table, "t1", "time.t1")

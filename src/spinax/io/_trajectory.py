@@ -73,7 +73,11 @@ def save_trajectory(
         q: unit quaternions ``q^GB``, scalar first, shape ``(T, 4)`` or ``(T, N, 4)``: time
             first, as ``spinax.integrate`` returns them (``sol.ys.q``).
         omega: body-frame angular velocities, shape ``q.shape[:-1] + (3,)``, optional.
-        unit_tolerance: the largest ``| |q| − 1 |`` written.
+        unit_tolerance: the largest ``| |q| − 1 |`` written. The file holds ``q`` as given:
+            a drifted ``q`` (``integrate`` with a solver that does not keep ``|q| = 1``, such
+            as ``spinax.solvers.RK4`` or diffrax's, unwrapped) is refused rather than
+            normalised, since the drift is an error of the run that its reader should not
+            inherit unseen; wrap the solver in ``spinax.Renormalise``, or normalise ``q``.
 
     Returns:
         The path written.
@@ -97,7 +101,9 @@ def save_trajectory(
         norm = np.linalg.norm(q[tuple(np.argwhere(off)[0])])
         raise ValueError(
             f"q is not a unit quaternion at index {_index(off)} (norm {norm:.9g}, tolerance "
-            f"{unit_tolerance:g}); normalise it (spinax.quaternion.normalize)"
+            f"{unit_tolerance:g}); a solver that does not keep |q| = 1 (spinax.solvers.RK4, "
+            "diffrax's) drifts: wrap it in spinax.Renormalise, or normalise q "
+            "(spinax.quaternion.normalize)"
         )
     if path.suffix == ".npz":
         arrays = {"t": t, "q": q, "conventions": np.array(CONVENTIONS)}
