@@ -13,6 +13,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import diffrax as dfx
 import numpy as np
 import pytest
 
@@ -327,3 +328,29 @@ def test_help_answers_without_importing_jax():
     )
     done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
+
+
+def test_simulate_rk4_keeps_unit_quaternions_so_its_run_is_written(tmp_path, capsys):
+    """Plain RK4 drifts off |q| = 1 (past the writer's 1e-6 here, so save_trajectory refuses
+    integrate's output, saying why); the command's "RK4" is renormalised and is written."""
+    omega = [0.1, 5.0, 0.1]
+    body = spinax.RigidBody(spinax.models.PrincipalMoments(np.array([1.0, 2.0, 3.0])))
+    state = spinax.State(np.array([1.0, 0.0, 0.0, 0.0]), np.array(omega))
+    ts = np.linspace(0.0, 20.0, 11)
+    sol = spinax.integrate(
+        body, state, 0.0, 20.0, 0.1, solver=spinax.solvers.RK4(), saveat=dfx.SaveAt(ts=ts)
+    )
+    drift = np.max(np.abs(np.linalg.norm(sol.ys.q, axis=-1) - 1))
+    assert drift > 1e-6  # the premise: plain RK4 at this dt leaves the unit sphere
+    with pytest.raises(ValueError, match=r"wrap it in spinax\.Renormalise"):
+        spinax.io.save_trajectory(tmp_path / "plain.npz", ts, sol.ys.q)
+
+    scene = tmp_path / "rk4.json"
+    scene.write_text(json.dumps({
+        "initial": {"omega": omega}, "time": {"t0": 0.0, "t1": 20.0, "saves": 11},
+        "solver": {"name": "RK4", "dt": 0.1},
+    }))  # fmt: skip
+    assert main(["simulate", str(scene), "--out", str(tmp_path / "rk4.npz")]) == 0
+    assert "method Renormalise(RK4), 200 steps" in capsys.readouterr().out
+    q = load_trajectory(tmp_path / "rk4.npz")["q"]
+    np.testing.assert_allclose(np.linalg.norm(q, axis=-1), 1.0, rtol=0, atol=1e-14)

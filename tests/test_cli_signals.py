@@ -51,3 +51,30 @@ def test_sigint_exits_130_and_keeps_the_old_file(tmp_path, moment, dt):
     assert target.read_bytes() == b"the old trajectory"
     # No temporary is left even before a next run (that would remove a killed writer's).
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out.npz", "scene.json"]
+
+
+def test_an_interrupt_once_the_outputs_are_written_says_so(tmp_path, monkeypatch, capsys):
+    """In-process (no ``os._exit`` when ``argv`` is given): a Ctrl-C after the renames does not
+    claim that nothing was written."""
+    import numpy as np
+
+    from spinax.cli import _simulate, main
+
+    def finished(scene, meter=None):
+        t = np.linspace(0.0, 1.0, 3)
+        q = np.tile([1.0, 0.0, 0.0, 0.0], (3, 1))
+        return _simulate.Run(scene, None, t, q, np.zeros((3, 3)), "fake", 0, 0.0)
+
+    def written_then_interrupted(*args):
+        write_outputs(*args)
+        raise KeyboardInterrupt
+
+    write_outputs = _simulate.write_outputs
+    monkeypatch.setattr(_simulate, "simulate", finished)
+    monkeypatch.setattr(_simulate, "write_outputs", written_then_interrupted)
+    scene, target = _scene(tmp_path / "scene.json", 0.1), tmp_path / "out.npz"
+    target.write_bytes(b"the old trajectory")
+    assert main(["simulate", str(scene), "--out", str(target)]) == 130
+    err = capsys.readouterr().err
+    assert err == f"spinax simulate: {scene}: interrupted; after writing its outputs\n"
+    assert target.read_bytes()[:2] == b"PK"

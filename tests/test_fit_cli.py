@@ -77,3 +77,56 @@ def test_bad_file_and_bad_guess(tmp_path, trajectory, capsys):
 
 def test_the_light_parser_offers_exactly_the_models_the_fit_knows():
     assert tuple(sorted(MODELS)) == MODEL_NAMES
+
+
+def _no_fit(monkeypatch):
+    """Make the fit itself fail loudly: a test using this shows that no fit ran."""
+    import spinax.fit.cli as cli
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("reached the fit")
+
+    monkeypatch.setattr(cli, "fit", refuse)
+
+
+@pytest.mark.parametrize(
+    ("option", "value"),
+    [("--omega-noise", "0"), ("--noise", "-1"), ("--noise", "nan"), ("--steps", "-3")],
+)
+def test_bad_numeric_options_are_usage_errors_without_traceback(
+    trajectory, monkeypatch, capsys, option, value
+):
+    from spinax.cli import main as spinax_main
+
+    _no_fit(monkeypatch)
+    assert spinax_main(["fit", str(trajectory), option, value]) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and f"argument {option}: must be" in err, err
+
+
+@pytest.mark.parametrize(
+    ("plot", "problem"),
+    [("missing/fit.png", "does not exist"), ("fit.xyz", "unknown image format 'xyz'")],
+)
+def test_plot_destination_is_checked_before_the_fit(
+    trajectory, tmp_path, monkeypatch, capsys, plot, problem
+):
+    _no_fit(monkeypatch)
+    assert main([str(trajectory), "--plot", str(tmp_path / plot), "--quiet"]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and problem in err and err.startswith("spinax fit: --plot"), err
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+def test_any_failure_of_the_fit_is_one_line(trajectory, monkeypatch, capsys):
+    import spinax.fit.cli as cli
+
+    def broken(*args, **kwargs):
+        raise FloatingPointError("an unforeseen failure\nwith a second line")
+
+    monkeypatch.setattr(cli, "fit", broken)
+    assert main([str(trajectory), "--quiet"]) == 1
+    err = capsys.readouterr().err
+    assert err == f"spinax fit: {trajectory}: FloatingPointError: an unforeseen failure\n"
+    assert main([str(trajectory), "--guess", "a,b,c"]) == 1
+    assert "--guess needs three moments" in capsys.readouterr().err

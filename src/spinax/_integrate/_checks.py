@@ -10,7 +10,9 @@ A state is valid when ``q`` and ``ω`` are finite and ``q`` is a unit quaternion
 ``t1 − t0``; parameters and states must be float32 or float64.
 """
 
+import contextlib
 import math
+from collections.abc import Iterator
 from typing import Any
 
 import equinox as eqx
@@ -40,16 +42,15 @@ def checked_inputs(
         ValueError: a dtype other than float32/float64 in ``body`` (``State`` checks its own
             at construction, models theirs, but a torque law may hold any array); a concrete time
             that is NaN or infinite, a span ``t1 − t0`` that overflows, a zero ``dt0`` or one
-            whose sign is not that of ``t1 − t0``; a body whose batch shape does not broadcast
-            with the state's (``batch_shape``); a concrete ``state0`` with an invalid body
-            (see ``state_problems``).
+            whose sign is not that of ``t1 − t0``; a concrete ``state0`` with an invalid body
+            (see ``state_problems``). Batch shapes are checked when the run's trace fails
+            (``batch_errors_named``).
 
     Returns:
         ``state0``, with the invalid bodies' ``q`` and ``ω`` set to NaN where they are traced.
     """
     check_body_dtypes(body)
     check_times(t0, t1, dt0)
-    batch_shape(body, state0, t0, args)
     return checked_state(state0)
 
 
@@ -100,6 +101,29 @@ def batch_shape(
             f"{names[1]} has batch shape {state.batch_shape}, {names[0]}'s parameters have "
             f"shapes {shapes or 'none'} ({str(error).splitlines()[0]})"
         ) from None
+
+
+@contextlib.contextmanager
+def batch_errors_named(
+    body: RigidBody,
+    state: State,
+    t: Real[ArrayLike, ""] = 0.0,
+    args: Any = None,
+    names: tuple[str, str] = ("body", "state0"),
+    stepped: bool = True,
+) -> Iterator[None]:
+    """Run the block (a trace of the run); if it raises JAX's ``TypeError`` or ``ValueError``
+    and the cause is the batch shapes of ``body`` and ``state``, raise ``batch_shape``'s (or,
+    ``stepped``, ``check_stepped_batch``'s) ``ValueError`` naming both instead.
+
+    Checked only on failure: the check traces Euler's equations once (about 15 ms on a shared
+    2-core EPYC), too much to add to every call of ``integrate``.
+    """
+    try:
+        yield
+    except (TypeError, ValueError):
+        (check_stepped_batch if stepped else batch_shape)(body, state, t, args, names)
+        raise
 
 
 def check_stepped_batch(
@@ -210,8 +234,9 @@ def valid_bodies(
         ValueError: when the body's and the state's batch shapes do not broadcast together
             (naming both).
     """
-    batch_shape(body, state, t, args, names=("body", "state"))
-    valid = jnp.all(jnp.isfinite(body.omega_dot(t, state, args)), axis=-1)
+    with batch_errors_named(body, state, t, args, names=("body", "state"), stepped=False):
+        omega_dot = body.omega_dot(t, state, args)
+    valid = jnp.all(jnp.isfinite(omega_dot), axis=-1)
     for bad, _ in state_problems(state.q, state.omega):
         valid = valid & ~bad
     return valid

@@ -14,7 +14,7 @@ from .._shapes import numpy_unless_traced
 from ..dynamics import imex_terms
 from ..models import RigidBody, State
 from ..solvers import Renormalise
-from ._checks import check_stepped_batch, checked_inputs
+from ._checks import batch_errors_named, checked_inputs
 from ._exact_path import exact_method, exact_solution
 from ._norms import per_body_control
 from ._representations import (
@@ -108,8 +108,8 @@ def integrate(
         max_steps = _fixed_step_count(t0, t1, dt0, stepsize_controller)
     method = exact_method(body, saveat) if _may_be_exact(solver, rep) else None
     if method is not None:
-        return _exact(body, state0, *times[:2], saveat, args, method)
-    check_stepped_batch(body, state0, times[0], args)
+        with batch_errors_named(body, state0, times[0], args, stepped=False):
+            return _exact(body, state0, *times[:2], saveat, args, method)
     solver = _default_solver(rep) if solver is None else solver
     controller = per_body_control(
         _default_controller(stepsize_controller, times[2], state0.omega.dtype),
@@ -120,7 +120,8 @@ def integrate(
     # concrete inputs, solve with throw=False and raise from the concrete result instead.
     throw_in_graph = throw and not _sharded((body, state0))
     run = (solver, saveat, controller, adjoint, max_steps, progress_meter, rep, args)
-    sol = _step(body, state0, *times, *run, throw_in_graph)
+    with batch_errors_named(body, state0, times[0], args):
+        sol = _step(body, state0, *times, *run, throw_in_graph)
     if throw and not throw_in_graph and not bool(sol.result == dfx.RESULTS.successful):
         raise RuntimeError(f"spinax.integrate: {dfx.RESULTS[sol.result]}")
     return sol
