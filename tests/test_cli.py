@@ -191,7 +191,7 @@ BAD = [
     ({"solver.name": "Euler-Cromer"}, "solver.name", "unknown solver 'Euler-Cromer'"),
     ({"solver.dt": -0.1}, "solver.dt", "must be a positive number"),
     ({"time.t1": -1.0}, "time.t1", "after t0"),
-    ({"time.saves": 1}, "time.saves", "integer >= 2"),
+    ({"time.saves": 1}, "time.saves", "integer from 2 to"),
     ({"initial.q": [1.0, 1.0, 0.0, 0.0]}, "initial.q", "unit quaternions"),
     ({"initial.spin": 3}, "initial.spin", "unknown field"),
     ({"output.path": "out.hdf5"}, "output.path", "must end in .npz or .csv"),

@@ -298,8 +298,8 @@ def test_work_estimate_refuses_hours_and_shows_progress_for_long_runs(tmp_path):
     def work(**changes):
         return _work.estimate(parse_scene(_scene(**changes)), npz)
 
-    hours = work(**{"solver.dt": 1e-9})  # 2e10 steps of 3 bodies
-    assert hours.steps == 20 * 10**9 and "body-steps" in hours.refusal()
+    hours = work(**{"solver.dt": 1e-7})  # 2e8 steps of 3 bodies
+    assert hours.steps == 2 * 10**8 and "body-steps" in hours.refusal()
     wide = work(**{"time.saves": 10**9})
     assert "fewer times" in wide.refusal() and wide.output_bytes == 10**9 * 3 * 8 * 8
     long, short, adaptive = work(**{"solver.dt": 1e-4}), work(**{"solver.dt": 0.01}), work()

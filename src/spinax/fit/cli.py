@@ -141,7 +141,8 @@ def _plot_problem(path: str) -> str | None:
     suffix = Path(path).suffix.lower()[1:]
     known = Figure().canvas.get_supported_filetypes()
     if suffix not in known:
-        return f"--plot {path!r}: unknown image format {suffix!r} (one of {', '.join(known)})"
+        problem = f"unknown image format {suffix!r}" if suffix else "no suffix naming the format"
+        return f"--plot {path!r}: {problem} (one of {', '.join(known)})"
     directory = Path(path).parent
     if Path(path).is_dir():
         return f"--plot {path!r} is a directory"
