@@ -33,10 +33,8 @@ def checked_inputs(
     t0: Real[Array, ""],
     t1: Real[Array, ""],
     dt0: Real[Array, ""] | None,
-    args: Any = None,
 ) -> State:
-    """Check ``integrate``'s dtypes, times, batch shapes and initial state; return the state
-    to integrate.
+    """Check ``integrate``'s dtypes, times and initial state; return the state to integrate.
 
     Raises:
         ValueError: a dtype other than float32/float64 in ``body`` (``State`` checks its own
@@ -71,6 +69,10 @@ def checked_state(state: State, name: str = "state0") -> State:
     return state if nothing_rejected else State(q, omega)
 
 
+class BatchShapeError(ValueError):
+    """The batch shapes of a body and a state do not fit together (names both)."""
+
+
 def batch_shape(
     body: RigidBody,
     state: State,
@@ -96,7 +98,7 @@ def batch_shape(
             for path, leaf in jtu.tree_leaves_with_path(body)
             if eqx.is_array(leaf) and leaf.ndim
         )
-        raise ValueError(
+        raise BatchShapeError(
             f"{names[0]} and {names[1]} have batch shapes that do not broadcast together: "
             f"{names[1]} has batch shape {state.batch_shape}, {names[0]}'s parameters have "
             f"shapes {shapes or 'none'} ({str(error).splitlines()[0]})"
@@ -121,8 +123,13 @@ def batch_errors_named(
     """
     try:
         yield
-    except (TypeError, ValueError):
-        (check_stepped_batch if stepped else batch_shape)(body, state, t, args, names)
+    except (TypeError, ValueError) as error:
+        try:
+            (check_stepped_batch if stepped else batch_shape)(body, state, t, args, names)
+        except BatchShapeError as mismatch:
+            raise mismatch from None
+        except Exception:  # the check failed otherwise: the run's own error says more
+            raise error from None
         raise
 
 
@@ -137,7 +144,7 @@ def check_stepped_batch(
     (a solver steps the state's arrays; only the closed forms widen a state to the body's)."""
     shape = batch_shape(body, state, t, args, names)
     if shape != state.batch_shape:
-        raise ValueError(
+        raise BatchShapeError(
             f"{names[0]}'s batch shape broadcasts {names[1]}'s {state.batch_shape} to {shape}: "
             f"a solver steps {names[1]}'s bodies, so give {names[1]} the batch shape {shape}"
         )

@@ -103,7 +103,7 @@ def integrate(
         raise ValueError(f"state0 must be a spinax.State; got {type(state0)}")
     rep = parse_representation(representation)
     times = _as_times(t0, t1, dt0, state0.omega.dtype)
-    state0 = checked_inputs(body, state0, *times, args)
+    state0 = checked_inputs(body, state0, *times)
     if max_steps == "auto":
         max_steps = _fixed_step_count(t0, t1, dt0, stepsize_controller)
     method = exact_method(body, saveat) if _may_be_exact(solver, rep) else None
