@@ -31,7 +31,7 @@ def _scene(path: Path, dt: float) -> Path:
 
 @pytest.mark.parametrize(
     ("moment", "dt"),
-    [("imports", 0.1), ("compilation", 0.1), ("stepping", 1e-5), ("writing", 0.1)],
+    [("imports", 0.1), ("compilation", 0.1), ("stepping", 1e-4), ("writing", 0.1)],
 )
 def test_sigint_exits_130_and_keeps_the_old_file(tmp_path, moment, dt):
     scene = _scene(tmp_path / "scene.json", dt)
