@@ -94,8 +94,30 @@ BAD_SCENES = {
     "deep.toml": ("a = " + "[" * DEEP + "]" * DEEP, "nests arrays or tables too deeply"),
     "nested.json": (json.dumps(_scene(**{"inertia.moments": [[[[[[[[1.0]]]]]]]]})), "expected"),
     "latin1.json": (b'{"name": "caf\xe9"}', "is not UTF-8 text"),
-    "saves.json": (json.dumps(_scene(**{"time.saves": 10**12})), "past the limit", "--force"),
-    "dt.json": (json.dumps(_scene(**{"solver.dt": 1e-9, "solver.name": "RKMK4"})), "--force"),
+    "saves.json": (json.dumps(_scene(**{"time.saves": 10**9})), "past the limit", "--force"),
+    "saves huge.json": (json.dumps(_scene(**{"time.saves": 10**400})), "time.saves", "from 2 to"),
+    "max steps huge.json": (
+        json.dumps(_scene(**{"solver.max_steps": 10**30})),
+        "solver.max_steps",
+        "from 1 to",
+    ),
+    "subnormal dt.json": (
+        json.dumps(_scene(**{"solver.dt": 1e-320})),
+        "solver.dt",
+        "inf fixed steps",
+    ),
+    "t1 huge.json": (
+        json.dumps(_scene(**{"time.t1": 1e308, "solver.dt": 1.0})),
+        "solver.dt",
+        "1e+308 fixed",
+    ),
+    "span.json": (
+        json.dumps(_scene(**{"time.t0": -1e308, "time.t1": 1e308})),
+        "time.t1",
+        "overflows",
+    ),
+    "ts span.json": (json.dumps(_scene(time={"ts": [-1e308, 1e308]})), "time.ts", "overflows"),
+    "dt.json": (json.dumps(_scene(**{"solver.dt": 1e-7, "solver.name": "RKMK4"})), "--force"),
     "inf.json": (json.dumps(_scene(**{"time.t1": 1e400})), "time.t1", "must be finite"),
     "bigint.json": (json.dumps(_scene(**{"time.t0": 10**400})), "time.t0", "must be finite"),
     "steps.json": (json.dumps(_scene(**{"solver.max_steps": 0})), "solver.max_steps"),
@@ -276,8 +298,8 @@ def test_work_estimate_refuses_hours_and_shows_progress_for_long_runs(tmp_path):
     def work(**changes):
         return _work.estimate(parse_scene(_scene(**changes)), npz)
 
-    hours = work(**{"solver.dt": 1e-9})  # 2e10 steps of 3 bodies
-    assert hours.steps == 20 * 10**9 and "body-steps" in hours.refusal()
+    hours = work(**{"solver.dt": 1e-7})  # 2e8 steps of 3 bodies
+    assert hours.steps == 2 * 10**8 and "body-steps" in hours.refusal()
     wide = work(**{"time.saves": 10**9})
     assert "fewer times" in wide.refusal() and wide.output_bytes == 10**9 * 3 * 8 * 8
     long, short, adaptive = work(**{"solver.dt": 1e-4}), work(**{"solver.dt": 0.01}), work()

@@ -13,9 +13,10 @@ from pathlib import Path
 import numpy as np
 
 from ._outputs import plan_outputs, write_outputs
-from ._scene import Scene, SceneError, parse_scene, read_scene_file
+from ._scene import MAX_COUNT, Scene, SceneError, parse_scene, read_scene_file
 from ._work import estimate, progress_meter
 
+_NOT_WRITING = object()
 _DIFFRAX_SOLVERS = ("Tsit5", "Dopri5", "Dopri8", "Bosh3", "Heun", "Midpoint", "Ralston", "Euler")
 
 
@@ -75,8 +76,14 @@ def _torque(scene: Scene):
 
 
 def solver_from_name(name: str):
-    """``None`` for ``"auto"``, a ``spinax.solvers`` class by name, or a diffrax solver wrapped
-    in ``Renormalise`` (it does not keep ``|q| = 1`` by itself)."""
+    """``None`` for ``"auto"``, a ``spinax.solvers`` class by name, or a diffrax solver.
+
+    Every solver the command runs keeps ``|q| = 1``: the rotation solvers
+    (``spinax.solvers.AbstractRotationSolver``) by construction or their own projection, and
+    the others (``RK4``, every diffrax solver), whose ``|q|`` drifts (past the writer's 1e-6
+    over a run at ``dt = 0.1``), are wrapped in ``Renormalise``. So a finished run is never
+    refused at write time for a drift the command caused.
+    """
     import inspect
 
     import diffrax as dfx
@@ -88,10 +95,15 @@ def solver_from_name(name: str):
     own = {
         n: c
         for n, c in vars(solvers).items()
-        if inspect.isclass(c) and not n.startswith("Abstract") and n != "SlerpInterpolation"
+        if inspect.isclass(c)
+        and issubclass(c, dfx.AbstractSolver)
+        and not n.startswith("Abstract")
+        and c is not Renormalise  # a wrapper, not a solver to name
     }
     if name in own:
-        return own[name]()
+        solver = own[name]()
+        rotation = isinstance(solver, solvers.AbstractRotationSolver)
+        return solver if rotation else Renormalise(solver)
     if name in _DIFFRAX_SOLVERS:
         return Renormalise(getattr(dfx, name)())
     known = ", ".join(["auto", *sorted(own), *_DIFFRAX_SOLVERS])
@@ -128,7 +140,7 @@ def simulate(scene: Scene, progress_meter=None) -> Run:
         max_steps = scene.max_steps
     else:
         controller = dfx.ConstantStepSize()
-        max_steps = max(4096, math.ceil((t1 - t0) / scene.dt) + 16)
+        max_steps = min(MAX_COUNT, max(4096, math.ceil((t1 - t0) / scene.dt) + 16))
     start = time.perf_counter()
     try:
         sol = integrate(
@@ -264,6 +276,7 @@ def run_simulate(
     if scene_or_file is None:
         print("spinax simulate: give a scene file or a built-in name (--list)", file=sys.stderr)
         return 2
+    before = _NOT_WRITING  # the trajectory file's identity before writing: was it replaced?
     try:
         scene, scene_file = _load(scene_or_file)
         outputs = plan_outputs(scene, scene_file, path=out, extxyz=extxyz, vtk=vtk)
@@ -273,9 +286,12 @@ def run_simulate(
         if work.long and not quiet:
             print(f"spinax simulate: {scene.name}: {work.describe()}", file=sys.stderr)
         run = simulate(scene, progress_meter(work, quiet))
+        before = _identity(outputs.trajectory)
         write_outputs(outputs, run.t, run.q, run.omega)
-    except KeyboardInterrupt:
-        print(f"spinax simulate: {scene_or_file}: interrupted; nothing written", file=sys.stderr)
+    except KeyboardInterrupt:  # old outputs intact, or all replaced (spinax.io's all_or_none)
+        written = before is not _NOT_WRITING and _identity(outputs.trajectory) != before
+        what = "after writing its outputs" if written else "nothing written"
+        print(f"spinax simulate: {scene_or_file}: interrupted; {what}", file=sys.stderr)
         return 130
     except Exception as error:  # every failure is one line, never a traceback
         print(f"spinax simulate: {scene_or_file}: {_described(error)}", file=sys.stderr)
@@ -285,6 +301,15 @@ def run_simulate(
         frames = f" ({run.t.size} VTK frames)" if path == outputs.vtk else ""
         print(f"  wrote {path}{frames}")
     return 0
+
+
+def _identity(path: Path) -> tuple[int, int] | None:
+    """``(inode, mtime)`` of ``path``, or ``None`` if absent: a rename over it changes it."""
+    try:
+        status = path.stat()
+    except OSError:
+        return None
+    return status.st_ino, status.st_mtime_ns
 
 
 def _described(error: Exception) -> str:
