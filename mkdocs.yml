@@ -6,6 +6,7 @@ strict: true
 exclude_docs: |
   /api_pages.py
   /griffe_docstrings.py
+  /generated/
 
 theme:
   name: material
@@ -26,6 +27,7 @@ markdown_extensions:
   - pymdownx.highlight
   - pymdownx.superfences
   - pymdownx.arithmatex: {generic: true}  # $...$ and $$...$$, typeset by MathJax below
+  - pymdownx.snippets: {base_path: [docs], check_paths: true}  # generated tables, --8<--
 
 extra_javascript:
   - javascripts/mathjax.js  # MathJax's settings, read before MathJax loads
@@ -77,6 +79,7 @@ nav:
       - Custom torques: custom_torque.md
       - Rotation inside your own loop: stepper.md
       - Identifying inertia and torques: fitting.md
+      - Gradients: gradients.md
       - Coming from scipy or jaxlie: rotation.md
       - The spinax command and files: command.md
       - Errors and bad input: errors.md

@@ -9,14 +9,27 @@ import pytest
 
 import spinax
 from spinax.bench._gradient_check import check
-from spinax.bench._gradients import all_cases
+from spinax.bench._gradients import FIXED_STEP_SOLVERS, all_cases
 
-CHECKS = [(case, transform) for case in all_cases() for transform in case.transforms]
+# Reverse mode compiles a program per solver (15-30 s on 2 cores): the default tier takes one
+# solver of each family, the other per-solver rows run with -m slow (docs/gradients.md).
+PER_SOLVER_DEFAULT = {"LieEuler", "DirectEuler", "NoSquish", "Spiral", "Renormalise(RK4)"}
 
 
-@pytest.mark.parametrize(
-    ("case", "transform"), CHECKS, ids=[f"{case.path} | {t}" for case, t in CHECKS]
-)
+def _tier(case):
+    solver = case.path.removeprefix("integrate, ")
+    slow = solver in FIXED_STEP_SOLVERS and solver not in PER_SOLVER_DEFAULT
+    return [pytest.mark.slow] if slow else []
+
+
+CHECKS = [
+    pytest.param(case, transform, marks=_tier(case), id=f"{case.path} | {transform}")
+    for case in all_cases()
+    for transform in case.transforms
+]
+
+
+@pytest.mark.parametrize(("case", "transform"), CHECKS)
 def test_gradient_matches_the_reference(case, transform):
     result = check(case, transform)
     above = {label: e for label, e in result.errors.items() if not e <= result.bound}

@@ -13,7 +13,9 @@ step size and step count passed as arrays) and must show:
 * no recompilation when called again with new numeric values (inertia, torque, dt, steps);
 * one NaN body in a batch leaves the others bit for bit alone (in the vmapped batched program,
   so that one compilation per solver serves this and the vmap check);
-* finite gradients from the identity at rest with equal moments.
+
+Gradients (finite and right, from the identity at rest with equal moments among other points)
+are the gradient battery's: ``tests/test_gradients.py``.
 
 Every solver class that ``spinax.solvers`` exports has a case.
 """
@@ -306,27 +308,3 @@ def test_one_nan_body_leaves_the_others_bitwise_alone(case):
     for k in (0, 2):
         np.testing.assert_array_equal(bad.q[k], clean.q[k])
         np.testing.assert_array_equal(bad.omega[k], clean.omega[k])
-
-
-# Reverse mode compiles a program per solver (up to 30 s on 2 cores); the default tier takes
-# one solver of each family, the rest run with -m slow.
-GRADIENT_DEFAULT = {"LieEuler", "NoSquish", "Renormalise(RK4)", "DirectEuler", "Spiral"}
-GRADIENT_CASES = [
-    case if case[0] in GRADIENT_DEFAULT else pytest.param(case, marks=pytest.mark.slow)
-    for case in CASES
-]
-
-
-@pytest.mark.parametrize("case", GRADIENT_CASES, ids=IDS)
-def test_gradients_finite_from_the_identity_at_rest_with_equal_moments(case):
-    solver = case[1]()
-
-    @jax.jit
-    def final(moments, omega0):
-        body = spinax.RigidBody(spinax.PrincipalMoments(moments), spinax.NoTorque())
-        y = _steps(solver, body, spinax.State(quaternion.identity(), omega0), jnp.asarray(0.1), 3)
-        return jnp.sum(y.q * jnp.array([0.1, 0.2, 0.3, 0.4])) + jnp.sum(y.omega)
-
-    grads = jax.grad(final, argnums=(0, 1))(jnp.full(3, 2.0), jnp.zeros(3))
-    for g in grads:
-        assert bool(jnp.all(jnp.isfinite(g))), f"{case[0]}: {grads}"

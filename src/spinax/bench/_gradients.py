@@ -536,8 +536,10 @@ def all_cases() -> list[Case]:
 
 
 def run(out: Path, quick: bool = False) -> list[Path]:
-    """Check every case under each of its transformations; write ``gradients.md`` (one row per
-    path and transformation: the worst point's relative error against the bound)."""
+    """Check every case under each of its transformations and write ``gradients.md``: one row
+    per path and transformation (the worst point's relative error against the bound), then
+    what each adjoint costs (``_adjoint_cost``)."""
+    from ._adjoint_cost import cost_rows
     from ._machine import machine_box
     from ._report import markdown_table, write_text
 
@@ -549,27 +551,20 @@ def run(out: Path, quick: bool = False) -> list[Path]:
         for transform in case.transforms:
             result = check(case, transform)
             label, error = result.worst
-            rows.append(
-                (
-                    case.path,
-                    case.parameters,
-                    transform,
-                    len(result.errors),
-                    label,
-                    error,
-                    result.bound,
-                    "pass" if result.passed else "FAIL",
-                )
-            )
-    header = (
-        "path",
-        "parameters",
-        "transformation",
-        "points",
-        "worst point",
-        "relative error",
-        "bound",
-        "",
+            verdict = "pass" if result.passed else "FAIL"
+            row = (case.path, case.parameters, transform, label, error, result.bound, verdict)
+            rows.append(row)
+    header = ("path", "parameters", "transformation", "worst point", "rel. error", "bound", "")
+    bodies, steps = (4, 20) if quick else (100, 1000)
+    costs = markdown_table(
+        ("run", "adjoint", "computes", "compile (s)", "run (ms)", "XLA temporaries (MB)"),
+        cost_rows(bodies, steps),
     )
-    text = machine_box() + "\n" + markdown_table(header, rows)
+    text = (
+        machine_box()
+        + "\n## The battery\n\n"
+        + markdown_table(header, rows)
+        + f"\n## What each adjoint costs ({bodies} bodies, gradient of 3 shared moments)\n\n"
+        + costs
+    )
     return [write_text(out, "gradients.md", text)]
