@@ -167,8 +167,13 @@ def test_random_and_identity():
     np.testing.assert_array_equal(
         Rotation.random(4, rng=7).as_quat(), Rotation.random(4, rng=7).as_quat()
     )
+    # A seed or a numpy Generator draws scipy's own rotations; a JAX key, spinax's stream.
+    np.testing.assert_allclose(
+        Rotation.random(4, rng=7).as_quat(), transform.Rotation.random(4, rng=7).as_quat(), **TOL
+    )
     np.testing.assert_array_equal(
-        Rotation.random(4, rng=jax.random.key(7)).as_quat(), Rotation.random(4, rng=7).as_quat()
+        Rotation.random(4, rng=jax.random.key(7)).as_quat(),
+        Rotation.random(4, rng=jax.random.key(7)).as_quat(),
     )
     assert Rotation.random().single and Rotation.identity(3).shape == (3,)
     np.testing.assert_array_equal(Rotation.identity().as_quat(), [0, 0, 0, 1])

@@ -1,6 +1,7 @@
 """``Rotation``: scipy.spatial.transform's interface over spinax's quaternion algebra."""
 
 import math
+import operator
 import warnings
 from collections.abc import Iterable, Iterator
 
@@ -12,7 +13,8 @@ from jaxtyping import Array, ArrayLike, Float
 
 from .. import euler, quaternion
 from .. import matrix as _matrix
-from .._shapes import as_inexact, check_last_axis
+from .._shapes import as_inexact, check_last_axis, check_square, reject
+from . import _unit
 
 
 class Rotation(eqx.Module):
@@ -53,8 +55,10 @@ class Rotation(eqx.Module):
         """
         del copy
         q = check_last_axis(quat, 4, "quat")
-        q = q if scalar_first else quaternion.from_xyzw(q)
-        self.quaternion = quaternion.normalize(q) if normalize else q
+        if normalize:
+            self.quaternion = _unit.normalized(_usable(q), scalar_first)
+        else:
+            self.quaternion = q if scalar_first else quaternion.from_xyzw(q)
 
     # Construction -------------------------------------------------------------------------
 
@@ -62,7 +66,8 @@ class Rotation(eqx.Module):
     def from_quat(quat: Float[ArrayLike, "*shape 4"], *, scalar_first: bool = False) -> "Rotation":
         """From quaternions, normalised; scalar last ``(x, y, z, w)`` unless ``scalar_first``.
 
-        A zero quaternion is a ``ValueError``.
+        A zero or non-finite quaternion is a ``ValueError`` when concrete (scipy's NumPy
+        backend raises for both), NaN in that element under ``jit`` (as scipy's JAX backend).
         """
         return Rotation(quat, scalar_first=scalar_first)
 
@@ -73,18 +78,20 @@ class Rotation(eqx.Module):
         """From rotation matrices; not-quite-orthogonal ones are first replaced by the nearest
         rotation (:func:`spinax.matrix.orthonormalize`) unless ``assume_valid``. A determinant
         <= 0 is a ``ValueError``."""
+        matrix = _finite(check_square(matrix, 3, "matrix"), 2, "matrix")
         R = matrix if assume_valid else _matrix.orthonormalize(matrix)
         return _of(quaternion.from_matrix(R))
 
     @staticmethod
     def from_rotvec(rotvec: Float[ArrayLike, "*shape 3"], degrees: bool = False) -> "Rotation":
         """From rotation vectors ``θ n`` (radians, or degrees if ``degrees``)."""
-        return _of(quaternion.from_rotvec(_radians(check_last_axis(rotvec, 3, "rotvec"), degrees)))
+        rotvec = _finite(check_last_axis(rotvec, 3, "rotvec"), 1, "rotvec")
+        return _of(quaternion.from_rotvec(_radians(rotvec, degrees)))
 
     @staticmethod
     def from_mrp(mrp: Float[ArrayLike, "*shape 3"]) -> "Rotation":
         """From modified Rodrigues parameters ``n tan(θ/4)``."""
-        return _of(quaternion.from_mrp(mrp))
+        return _of(quaternion.from_mrp(_finite(check_last_axis(mrp, 3, "mrp"), 1, "mrp")))
 
     @staticmethod
     def from_euler(
@@ -100,6 +107,7 @@ class Rotation(eqx.Module):
         count = len(seq) if short else 3
         angles = _radians(as_inexact(angles), degrees)
         angles = angles[None] if angles.ndim == 0 else angles
+        angles = _finite(angles, 1, "angles")
         if angles.shape[-1] != count:
             raise ValueError(
                 f"angles must have {count} entries on the last axis for {seq!r}; "
@@ -125,7 +133,9 @@ class Rotation(eqx.Module):
     ) -> "Rotation":
         """From angles about 1 to 3 arbitrary axes, consecutive ones perpendicular (``order``
         ``"e"`` extrinsic or ``"i"`` intrinsic); see :func:`spinax.euler.from_davenport`."""
-        return _of(euler.from_davenport(axes, order, _radians(as_inexact(angles), degrees)))
+        angles = as_inexact(angles)
+        angles = _finite(angles, min(angles.ndim, 1), "angles")
+        return _of(euler.from_davenport(axes, order, _radians(angles, degrees)))
 
     @staticmethod
     def identity(
@@ -136,23 +146,37 @@ class Rotation(eqx.Module):
 
     @staticmethod
     def random(
-        num: int | None = None, rng=None, *, shape: int | tuple[int, ...] | None = None
+        num: int | None = None,
+        rng=None,
+        *,
+        shape: int | tuple[int, ...] | None = None,
+        random_state=None,
     ) -> "Rotation":
-        """Rotations uniform on SO(3) (Haar measure); :func:`spinax.quaternion.random`.
+        """Rotations uniform on SO(3) (Haar measure): normalised standard normal quaternions.
 
-        ``rng`` is a JAX PRNG key, an int seed, a ``numpy.random.Generator`` (one seed is drawn
-        from it) or ``None`` (fresh entropy). The stream differs from scipy's.
+        ``rng`` is an int seed, a ``numpy.random.Generator`` or ``None`` (fresh entropy), as
+        scipy's, and then the rotations are scipy's own draws, number for number;
+        ``random_state`` (scipy's legacy name) takes a seed or ``numpy.random.RandomState`` as
+        scipy does. A JAX PRNG key instead draws with :func:`spinax.quaternion.random`.
         """
-        if rng is None or isinstance(rng, np.random.Generator):
-            rng = np.random.default_rng(rng).integers(2**63)
-        key = jax.random.key(rng) if isinstance(rng, int | np.integer) else rng
-        return _of(quaternion.random(key, _shape(num, shape)))
+        shape = _shape(num, shape)
+        if random_state is not None:
+            if rng is not None:
+                raise ValueError("Only one of `rng` or `random_state` can be specified.")
+            seeded = _is_seed(random_state)
+            source = np.random.RandomState(random_state) if seeded else random_state
+        elif isinstance(rng, jax.Array):  # a JAX PRNG key
+            return _of(quaternion.random(rng, shape))
+        else:
+            source = np.random.default_rng(rng)
+        sample = jnp.asarray(source.normal(size=(*shape, 4)))
+        return Rotation(sample, scalar_first=False)
 
     @staticmethod
     def concatenate(rotations: "Rotation | Iterable[Rotation]") -> "Rotation":
         """One ``Rotation`` of the given ones along the first axis (single ones count as 1)."""
         if isinstance(rotations, Rotation):
-            return rotations
+            return _of(rotations.quaternion)  # a new object, as scipy's
         rotations = list(rotations)
         if not all(isinstance(r, Rotation) for r in rotations):
             raise TypeError("input must contain Rotation objects only")
@@ -190,20 +214,21 @@ class Rotation(eqx.Module):
     ) -> Float[Array, "*shape 4"]:
         """Unit quaternions, scalar last unless ``scalar_first``; ``canonical``: ``w >= 0``."""
         q = quaternion.canonicalize(self.quaternion) if canonical else self.quaternion
-        return q if scalar_first else quaternion.to_xyzw(q)
+        return q if scalar_first else _unit.xyzw(q)
 
     def as_matrix(self) -> Float[Array, "*shape 3 3"]:
-        """Rotation matrices ``R`` with ``R v^B = v^G``."""
-        return quaternion.to_matrix(self.quaternion)
+        """Rotation matrices ``R`` with ``R v^B = v^G`` (of the quaternions as held: from a
+        ``Rotation(q, normalize=False)`` not orthonormal, as scipy's)."""
+        return _unit.matrix(self.quaternion)
 
     def as_rotvec(self, degrees: bool = False) -> Float[Array, "*shape 3"]:
         """Rotation vectors ``θ n``, ``θ ∈ [0, π]``, in radians (or degrees)."""
-        rotvec = quaternion.to_rotvec(self.quaternion)
+        rotvec = _unit.rotvec(self.quaternion)
         return jnp.rad2deg(rotvec) if degrees else rotvec
 
     def as_mrp(self) -> Float[Array, "*shape 3"]:
         """Modified Rodrigues parameters of the shortest rotation, ``|p| <= 1``."""
-        return quaternion.to_mrp(self.quaternion)
+        return _unit.mrp(self.quaternion)
 
     def as_euler(
         self, seq: str, degrees: bool = False, *, suppress_warnings: bool = False
@@ -235,14 +260,15 @@ class Rotation(eqx.Module):
         self, vectors: Float[ArrayLike, "*shape 3"], inverse: bool = False
     ) -> Float[Array, "*shape 3"]:
         """Rotate vectors, ``v^G = R v^B`` (``inverse``: ``v^B = Rᵀ v^G``), broadcasting."""
-        q = quaternion.conjugate(self.quaternion) if inverse else self.quaternion
+        q = _unit.conjugate(self.quaternion) if inverse else self.quaternion
         return quaternion.rotate(q, vectors)
 
     def __mul__(self, other: "Rotation") -> "Rotation":
-        """Composition ``self * other``: apply ``other`` first (the Hamilton product)."""
+        """Composition ``self * other``: apply ``other`` first (the Hamilton product),
+        renormalised as scipy's, so that long chains of products stay unit."""
         if not isinstance(other, Rotation):
             return NotImplemented
-        return _of(quaternion.multiply(self.quaternion, other.quaternion))
+        return _of(_unit.product(self.quaternion, other.quaternion))
 
     def __pow__(self, n: float | ArrayLike, modulus: None = None) -> "Rotation":
         """``n``-fold composition, fractional or negative: ``exp(n log q)``, exact for 0, ±1."""
@@ -254,18 +280,18 @@ class Rotation(eqx.Module):
         elif n.ndim != 0:
             raise ValueError("Array exponent must be a scalar")
         q = self.quaternion
-        power = quaternion.from_rotvec(as_inexact(n).astype(q.dtype) * quaternion.to_rotvec(q))
+        power = quaternion.from_rotvec(as_inexact(n).astype(q.dtype) * _unit.rotvec(q))
         power = jnp.where(n == 0, quaternion.identity(dtype=q.dtype), power)
-        power = jnp.where(n == -1, quaternion.conjugate(q), power)
+        power = jnp.where(n == -1, _unit.conjugate(q), power)
         return _of(jnp.where(n == 1, q, power))
 
     def inv(self) -> "Rotation":
         """The inverse rotations (conjugate quaternions)."""
-        return _of(quaternion.conjugate(self.quaternion))
+        return _of(_unit.conjugate(self.quaternion))
 
     def magnitude(self) -> Float[Array, "*shape"]:
         """Rotation angles ``θ ∈ [0, π]``."""
-        return quaternion.to_axis_angle(self.quaternion)[1]
+        return _unit.angle(self.quaternion)
 
     def approx_equal(
         self, other: "Rotation", atol: float | None = None, degrees: bool = False
@@ -286,7 +312,7 @@ class Rotation(eqx.Module):
             raise ValueError(
                 f"rotations of shapes {self.shape} and {other.shape} do not broadcast"
             ) from None
-        return quaternion.angle_between(self.quaternion, other.quaternion) < atol
+        return _unit.angle(_unit.product(_unit.conjugate(self.quaternion), other.quaternion)) < atol
 
     def mean(
         self,
@@ -348,12 +374,31 @@ class Rotation(eqx.Module):
         return True
 
     def __getitem__(self, indexer) -> "Rotation":
-        """Index the first batch axis, as a 1-D array is indexed (scipy's rule)."""
+        """Index the first batch axis, as a 1-D array is indexed (scipy's rule).
+
+        A concrete integer index out of range is an ``IndexError``; a traced one (under
+        ``jit``) gives a NaN rotation in that place, where scipy's JAX backend clamps it.
+        """
         if self.single:
             raise TypeError("Single rotation is not subscriptable.")
-        if isinstance(indexer, tuple | list):
-            indexer = jnp.asarray(indexer)
-        return _of(self.quaternion[indexer, ...])
+        indexer = _index(indexer, self.shape[0])
+        return _of(self.quaternion.at[indexer].get(mode="fill", fill_value=jnp.nan))
+
+    def __setitem__(self, indexer, value: "Rotation") -> None:
+        """Replace the rotations at ``indexer`` (of the first batch axis) by ``value``'s, in
+        place as scipy does; under ``jit`` an out-of-range traced index changes nothing."""
+        if self.single:
+            raise TypeError("Single rotation is not subscriptable.")
+        if not isinstance(value, Rotation):
+            raise TypeError("value must be a Rotation object")
+        indexer = _index(indexer, self.shape[0])
+        q = self.quaternion.at[indexer].set(value.quaternion.astype(self.quaternion.dtype))
+        object.__setattr__(self, "quaternion", q)  # the one mutation scipy's interface has
+
+    def __repr__(self) -> str:
+        """scipy's: ``Rotation.from_matrix(...)`` of the matrices."""
+        first, *rest = f"{self.as_matrix()!r}".splitlines()
+        return "Rotation.from_matrix(" + "\n".join([first] + [" " * 21 + x for x in rest]) + ")"
 
     def __iter__(self) -> Iterator["Rotation"]:
         if self.single:
@@ -374,6 +419,51 @@ def _shape(num: int | None, shape: int | tuple[int, ...] | None) -> tuple[int, .
     """scipy's batch shape from ``num`` or ``shape`` (not both)."""
     if num is not None and shape is not None:
         raise ValueError("Only one of `num` or `shape` can be specified.")
-    if shape is not None:
-        return (shape,) if isinstance(shape, int) else tuple(shape)
-    return () if num is None else (num,)
+    if shape is None:
+        return () if num is None else (operator.index(num),)
+    try:
+        return (operator.index(shape),) if _is_seed(shape) else tuple(map(operator.index, shape))
+    except TypeError:
+        raise ValueError(f"`shape` must be an int or a tuple of ints; got {shape!r}") from None
+
+
+def _is_seed(x) -> bool:
+    """Whether ``x`` is a Python or NumPy integer (not a bool)."""
+    return isinstance(x, int | np.integer) and not isinstance(x, bool)
+
+
+def _finite(x: Array, core: int, name: str) -> Array:
+    """``x``; a ``ValueError`` naming ``name`` and the batch index where a concrete ``x`` has a
+    non-finite entry in its last ``core`` axes. Traced, ``x`` as it is: NaN and inf propagate
+    to NaN in that element's rotation (scipy's JAX backend does the same)."""
+    if isinstance(x, jax.core.Tracer):
+        return x
+    bad = ~np.all(np.isfinite(np.asarray(x)), axis=tuple(range(-core, 0)))
+    return reject(x, bad, f"{name} has a non-finite entry")
+
+
+def _usable(q: Array) -> Array:
+    """``q``; a ``ValueError`` at the batch index where a concrete ``q`` is zero or has a
+    non-finite entry (scipy's NumPy backend raises "Found zero norm quaternions" for both).
+    Traced, ``q`` as it is: the normalisation gives NaN there, as scipy's JAX backend."""
+    q = _finite(q, 1, "quat")
+    if isinstance(q, jax.core.Tracer):
+        return q
+    return reject(q, np.all(np.asarray(q) == 0, axis=-1), "quat is a zero quaternion")
+
+
+def _index(indexer, size: int):
+    """scipy's indexer of the first batch axis; an ``IndexError`` for a concrete integer index
+    outside ``[-size, size)``, as NumPy (traced ones give NaN, see ``Rotation.__getitem__``)."""
+    if isinstance(indexer, tuple | list):
+        indexer = jnp.asarray(indexer, dtype=int if len(indexer) == 0 else None)
+    if isinstance(indexer, jax.core.Tracer) or isinstance(indexer, slice) or indexer is None:
+        return indexer
+    if indexer is Ellipsis:
+        return indexer
+    values = np.asarray(indexer)
+    if values.dtype.kind in "iu" and values.size:
+        out = values[(values < -size) | (values >= size)]
+        if out.size:
+            raise IndexError(f"index {out.flat[0]} is out of bounds for axis 0 with size {size}")
+    return indexer

@@ -40,7 +40,12 @@ class Slerp(eqx.Module):
         if len(rotations.shape) > 1:
             raise ValueError("Rotations with more than 1 leading dimension are not supported.")
         times = as_inexact(times).astype(rotations.quaternion.dtype)
-        if times.ndim != 1 or times.shape[0] != len(rotations):
+        if times.ndim != 1:
+            raise ValueError(
+                "Expected times to be specified in a 1 dimensional array, got "
+                f"{times.ndim} dimensions."
+            )
+        if times.shape[0] != len(rotations):
             raise ValueError(
                 f"times must have shape ({len(rotations)},), one per rotation; got {times.shape}"
             )
@@ -53,12 +58,13 @@ class Slerp(eqx.Module):
     def __call__(self, times: Float[ArrayLike, "*m"]) -> Rotation:
         """The interpolated rotations at ``times`` (a scalar or 1-D, within the keyframes).
 
-        A time outside ``[t_0, t_{n−1}]`` is a ``ValueError`` when concrete, NaN under ``jit``.
+        A time outside ``[t_0, t_{n−1}]`` or NaN is a ``ValueError`` when concrete (scipy's),
+        NaN in that element under ``jit`` (as scipy's JAX backend).
         """
         t = as_inexact(times).astype(self.times.dtype)
         if t.ndim > 1:
             raise ValueError("`times` must be at most 1-dimensional.")
-        outside = (t < self.times[0]) | (t > self.times[-1])
+        outside = ~((t >= self.times[0]) & (t <= self.times[-1]))  # NaN is outside
         if not isinstance(outside, jax.core.Tracer) and jnp.any(outside):
             raise ValueError(
                 f"Interpolation times must be within the range [{self.times[0]}, "

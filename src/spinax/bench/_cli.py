@@ -4,7 +4,7 @@ import argparse
 import time
 from pathlib import Path
 
-BENCHMARKS = ("work-precision", "stability", "throughput", "exact-path")
+BENCHMARKS = ("work-precision", "stability", "throughput", "exact-path", "rotation")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -30,6 +30,8 @@ def main(argv: list[str] | None = None) -> int:
         from ._work_precision import run
     elif options.benchmark == "exact-path":
         from ._exact_path import run
+    elif options.benchmark == "rotation":
+        from ._rotation import run
     else:
         from ._stability import run
     start = time.perf_counter()
