@@ -318,6 +318,7 @@ def test_traced_bad_input_is_nan_per_element():
 
     q = jnp.asarray(QUATS[0]).at[2, 1].set(jnp.nan)
     picked, slerped = go(q, jnp.asarray([0, 3, -4, 1, -1]), jnp.asarray([0.5, jnp.nan, 1.5]))
+    picked, slerped = np.asarray(picked), np.asarray(slerped)
     want = r.as_quat()
     np.testing.assert_array_equal(picked[0], want[0])
     np.testing.assert_array_equal(picked[3], want[1])

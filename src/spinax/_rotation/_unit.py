@@ -12,6 +12,7 @@ import jax.numpy as jnp
 from jaxtyping import Array, Float
 
 from .. import _components
+from .._euler.sequences import parse
 
 
 def _safe_sqrt(sq: Array) -> Array:
@@ -30,6 +31,43 @@ def normalized(q: Float[Array, "*shape 4"], scalar_first: bool) -> Float[Array, 
     w, x, y, z = c if scalar_first else (c[3], c[0], c[1], c[2])
     n = jnp.sqrt(w * w + x * x + y * y + z * z)
     return _components.stack((w / n, x / n, y / n, z / n))
+
+
+def of_mrp(p: Float[Array, "*shape 3"]) -> Float[Array, "*shape 4"]:
+    """The unit quaternion ``(1 − |p|², 2p) / (1 + |p|²)`` of modified Rodrigues parameters
+    ``p = n tan(θ/4)`` (Shuster, J. Astronaut. Sci. 41 (1993) 439); as
+    :func:`spinax.quaternion.from_mrp`, component by component."""
+    x, y, z = _components.unstack(p)
+    sq = x * x + y * y + z * z
+    s = 2 / (1 + sq)
+    return _components.stack(((1 - sq) / (1 + sq), s * x, s * y, s * z))
+
+
+def of_euler(angles: Float[Array, "*shape 3"], seq: str) -> Float[Array, "*shape 4"]:
+    """``q_a1(θ1) ⊗ q_a2(θ2) ⊗ q_a3(θ3)`` of the intrinsic axes ``a1 a2 a3`` of ``seq`` (any
+    form :func:`spinax.euler.to_quaternion` takes), with ``q_a(θ) = (cos θ/2, sin θ/2 e_a)``.
+
+    As :func:`spinax.euler.to_quaternion`, but with the vectorised sine and cosine of
+    :func:`spinax._components.sincos` (XLA on CPU calls scalar libm for float64 ``sin``/``cos``,
+    three times slower here; 1 ulp, for angles below 2²⁰ rad) and each factor applied as
+    ``c q + s (q ⊗ e_a)`` with no products by zero.
+    """
+    sequence = parse(seq)
+    angles = sequence.intrinsic_angles(angles)
+    q = None
+    for n, axis in enumerate(sequence.intrinsic_axes):
+        # computed once: each is read by all four components (_components.materialised)
+        s, c = _components.materialised(*_components.sincos(angles[..., n] / 2))
+        if q is None:
+            zero = jnp.zeros_like(c)
+            q = [c, zero, zero, zero]
+            q[1 + axis] = s
+            continue
+        w, x, y, z = q
+        # q ⊗ e_x = (−x, w, z, −y), q ⊗ e_y = (−y, −z, w, x), q ⊗ e_z = (−z, y, −x, w)
+        turned = ((-x, w, z, -y), (-y, -z, w, x), (-z, y, -x, w))[axis]
+        q = [c * a + s * b for a, b in zip(q, turned, strict=True)]
+    return _components.stack(tuple(q))
 
 
 def xyzw(q: Float[Array, "*shape 4"]) -> Float[Array, "*shape 4"]:
@@ -81,7 +119,8 @@ def matrix(q: Float[Array, "*shape 4"]) -> Float[Array, "*shape 3 3"]:
     as ``(1, 0, 0, 1)/√2`` (``w² − z²`` cancels to 0), as scipy's tests require, and a
     ``Rotation(q, normalize=False)`` gives scipy's (non-orthogonal) matrix.
     """
-    w, x, y, z = _components.unstack(q)
+    # each component is read by up to nine entries: computed once (_components.materialised)
+    w, x, y, z = _components.materialised(*_components.unstack(q))
     ww, xx, yy, zz = w * w, x * x, y * y, z * z
     xy, xz, yz, wx, wy, wz = x * y, x * z, y * z, w * x, w * y, w * z
     rows = (

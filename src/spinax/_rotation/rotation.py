@@ -91,7 +91,7 @@ class Rotation(eqx.Module):
     @staticmethod
     def from_mrp(mrp: Float[ArrayLike, "*shape 3"]) -> "Rotation":
         """From modified Rodrigues parameters ``n tan(θ/4)``."""
-        return _of(quaternion.from_mrp(_finite(check_last_axis(mrp, 3, "mrp"), 1, "mrp")))
+        return _of(_unit.of_mrp(_finite(check_last_axis(mrp, 3, "mrp"), 1, "mrp")))
 
     @staticmethod
     def from_euler(
@@ -114,7 +114,7 @@ class Rotation(eqx.Module):
                 f"got shape {angles.shape}"
             )
         if not short:
-            return _of(euler.to_quaternion(angles, seq))
+            return _of(_unit.of_euler(angles, seq))
         if not (seq.isupper() or seq.islower()) or any(a not in "xyz" for a in seq.lower()):
             raise ValueError(
                 f"seq must be axes 'xyz' (extrinsic) or 'XYZ' (intrinsic); got {seq!r}"

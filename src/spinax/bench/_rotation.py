@@ -3,14 +3,17 @@
 Each operation is one array-to-array function, written once and given either library's
 classes, so both sides do the same work (including the ``from_quat`` that builds the rotation);
 both are ``jax.jit``-compiled in this process and timed alike on the same inputs: ``n`` random
-rotations, float64, the median of 5 calls after the compiling one. scipy's classes run on JAX
+rotations, float64, the fastest of 7 calls made alternately
+with the other library's, after the compiling one. scipy's classes run on JAX
 only when ``SCIPY_ARRAY_API=1`` is set before scipy is first imported; this module sets it
 when scipy is not yet imported, and otherwise reports that scipy-jax is unavailable.
 """
 
+import math
 import os
 import platform
 import sys
+import time
 from collections.abc import Callable
 from pathlib import Path
 
@@ -19,7 +22,6 @@ import jax.numpy as jnp
 import numpy as np
 
 from ._report import markdown_table, write_text
-from ._timing import timed
 
 _AXES = ((1.0, 0.0, 0.0), (0.0, 0.6, 0.8), (0.0, -0.8, 0.6))  # consecutive ones perpendicular
 
@@ -109,8 +111,12 @@ def cpu_model() -> str:
     return f"{name}, {os.cpu_count()} logical cores"
 
 
-def measure(n: int, names=None) -> list[tuple[str, float, float]]:
-    """Rows ``(operation, spinax s, scipy-jax s)`` (NaN where scipy-jax failed) for ``n``."""
+def measure(n: int, names=None, repeats: int = 7) -> list[tuple[str, float, float]]:
+    """Rows ``(operation, spinax s, scipy-jax s)`` (NaN where scipy-jax failed) for ``n``.
+
+    After one compiling call each, the two are called alternately ``repeats`` times and the
+    fastest call of each is kept: on a shared machine the minimum is the least disturbed.
+    """
     from .._rotation import Rotation, Slerp
 
     theirs = scipy_jax()
@@ -119,16 +125,22 @@ def measure(n: int, names=None) -> list[tuple[str, float, float]]:
     for name, op in operations().items():
         if names is not None and name not in names:
             continue
-        ours = jax.jit(lambda x, op=op: op(Rotation, Slerp, x))
-        ours_time = timed(lambda ours=ours: ours(x), repeats=5)[0].run
-        their_time = float("nan")
+        runs = {"ours": jax.jit(lambda x, op=op: op(Rotation, Slerp, x))}
         if not isinstance(theirs, str):
-            f = jax.jit(lambda x, op=op: op(*theirs, x))
+            runs["theirs"] = jax.jit(lambda x, op=op: op(*theirs, x))
+        best = {}
+        for label, f in list(runs.items()):
             try:
-                their_time = timed(lambda f=f: f(x), repeats=5)[0].run
+                jax.block_until_ready(f(x))
             except Exception as error:  # an operation scipy-jax cannot jit
                 print(f"# scipy-jax {name}: {type(error).__name__}: {error}", file=sys.stderr)
-        rows.append((name, ours_time, their_time))
+                del runs[label]
+        for _ in range(repeats):
+            for label, f in runs.items():
+                start = time.perf_counter()
+                jax.block_until_ready(f(x))
+                best[label] = min(best.get(label, math.inf), time.perf_counter() - start)
+        rows.append((name, best["ours"], best.get("theirs", math.nan)))
     return rows
 
 
@@ -139,7 +151,7 @@ def report(n: int, rows) -> str:
     theirs = scipy_jax()
     lines = [
         f"# spinax.Rotation against scipy {scipy.__version__} on JAX ({jax.__version__}), "
-        f"{n:,} rotations, float64, jit, median of 5",
+        f"{n:,} rotations, float64, jit, fastest of 7 alternating calls",
         f"# CPU: {cpu_model()}; backend {jax.default_backend()}",
     ]
     if isinstance(theirs, str):
