@@ -14,7 +14,7 @@ import pytest
 from spinax.bench import _rotation
 
 
-@pytest.mark.slow  # about 40 compilations (each operation for both libraries): ~60 s
+@pytest.mark.slow  # about 40 compilations (each operation for both libraries): ~25 s
 def test_rotation_benchmark_prints_every_operation(tmp_path):
     scipy = pytest.importorskip("scipy")
     if tuple(int(p) for p in scipy.__version__.split(".")[:2]) < (1, 17):
@@ -31,7 +31,7 @@ def test_rotation_benchmark_prints_every_operation(tmp_path):
     rows = {
         cells[0]: cells[1:]
         for line in done.stdout.splitlines()
-        if line.startswith("| ") and not line.startswith("| operation")
+        if line.startswith("| ") and not line.startswith(("| operation", "| ---"))
         for cells in [[c.strip() for c in line.strip("|").split("|")]]
     }
     assert list(rows) == list(_rotation.operations())
