@@ -316,3 +316,20 @@ def test_readme_section_runs_and_matches_scipy():
 
 def test_exported():
     assert spinax.Rotation is Rotation and spinax.Slerp is Slerp
+
+
+def test_gradients_finite_at_the_identity_and_at_pi():
+    """Every conversion of the hot paths has a finite gradient at θ = 0 and at exactly θ = π
+    (where the axis of the logarithm and the MRP's sign switch)."""
+
+    def total(q):
+        r = Rotation.from_quat(q, scalar_first=True)
+        return (
+            (jnp.sum(r.as_rotvec()) + jnp.sum(r.as_mrp()) + jnp.sum(r.as_matrix()) + r.magnitude())
+            + jnp.sum((r * r).as_quat())
+            + jnp.sum(r.as_euler("zyz"))
+        )
+
+    grad = jax.jit(jax.grad(total))
+    for q in ([1.0, 0, 0, 0], [0.0, 1, 0, 0], [0.0, 0.6, 0, 0.8], [0.3, 0.1, -0.5, 0.8]):
+        assert np.all(np.isfinite(grad(jnp.asarray(q)))), q

@@ -24,18 +24,26 @@ class Rotation(eqx.Module):
     A scipy user switches by changing the import. A ``Rotation`` is a pytree whose one leaf is
     :attr:`quaternion`, ``(*shape, 4)`` **scalar first** (spinax's convention), so it passes
     through ``jax.jit``, ``jax.vmap`` and ``jax.grad``; every method calls spinax's functions
-    (:mod:`spinax.quaternion`, :mod:`spinax.matrix`, :mod:`spinax.euler`). The rotation is
+    (:mod:`spinax.quaternion`, :mod:`spinax.matrix`, :mod:`spinax.euler`), or on the hot paths
+    their component-wise forms for unit quaternions (``_rotation/_unit.py``). The rotation is
     active and takes B components to A (body to global): ``r.apply(v^B) = v^G``.
 
     Quaternions going in and out follow **scipy's default, scalar last** ``(x, y, z, w)``, for
     drop-in compatibility: ``from_quat(q)``, ``as_quat()`` and the constructor take
     ``scalar_first=True`` for ``(w, x, y, z)``.
 
-    Differences from scipy: random streams (:meth:`random` takes a JAX key or a seed); no
+    As scipy's on the JAX backend (``SCIPY_ARRAY_API=1``): the same results and exception
+    types (``tests/test_rotation_scipy_parity.py`` runs both side by side), including
+    ``r[i] = other`` (in place, as scipy; the one mutation), scipy's ``repr``,
+    ``random(rng=seed or Generator)`` and ``random(random_state=...)`` drawing scipy's own
+    rotations, and renormalised products. Bad input follows scipy's NumPy backend when
+    concrete (a zero or non-finite quaternion, a non-finite rotation vector, matrix, MRP or
+    angle, a NaN ``Slerp`` time: ``ValueError`` naming the argument and batch index; an integer
+    index out of range: ``IndexError``) and its JAX backend under ``jit`` (NaN in that element
+    only). An out-of-range index under ``jit`` gives a NaN rotation, where scipy-jax clamps
+    to the nearest end. Differences: a JAX key as ``rng`` draws spinax's stream; no
     gimbal-lock warning (``as_euler`` works under ``jit``; spinax's lock band is 64 ulp, see
-    :func:`spinax.euler.from_quaternion`); no in-place ``__setitem__`` (arrays are immutable);
-    ``reduce`` returns batch-shaped indices. Bad values raise scipy's ``ValueError`` when
-    concrete and give NaN under ``jit``.
+    :func:`spinax.euler.from_quaternion`); ``reduce`` returns batch-shaped indices.
     """
 
     quaternion: Float[Array, "*shape 4"]
