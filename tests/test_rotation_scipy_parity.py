@@ -8,7 +8,8 @@ raises (compared by exception type). Eager calls on small arrays, plus a few und
 
 Where spinax deliberately differs from scipy-jax (a concrete bad value raises scipy's NumPy
 exception instead of giving NaN; a traced out-of-range index gives NaN instead of clamping),
-``test_concrete_errors_as_scipy_numpy`` and ``test_traced_bad_input_is_nan`` check the rule.
+``test_concrete_errors_as_scipy_numpy`` and ``test_traced_bad_input_is_nan_per_element``
+check the rule.
 """
 
 import math
