@@ -4,6 +4,8 @@ Each function keeps values *and* gradients finite where the naive formula divide
 the "double where" of jaxlie, so that the untaken branch never sees a singular argument.
 """
 
+import functools
+
 import jax.numpy as jnp
 import numpy as np
 from jax import lax
@@ -56,7 +58,12 @@ def rescale(
     ``s``, so its derivative with respect to ``s`` is zero.
     """
     x = jnp.asarray(x)
-    largest = lax.stop_gradient(jnp.max(jnp.abs(x), axis=-1, keepdims=True))
+    # The largest entry by elementwise maxima: XLA:CPU's reduction over a short last axis is
+    # several times slower (the same number, exactly).
+    largest = functools.reduce(
+        jnp.maximum, [jnp.abs(x[..., i : i + 1]) for i in range(x.shape[-1])]
+    )
+    largest = lax.stop_gradient(largest)
     info = jnp.finfo(x.dtype)
     bits = jnp.dtype(f"uint{info.bits}")
     exponent_mask = np.array(((1 << info.nexp) - 1) << info.nmant, dtype=bits)

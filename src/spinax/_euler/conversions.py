@@ -5,7 +5,7 @@ from jaxtyping import Array, ArrayLike, Float
 
 from .. import matrix as _matrix
 from .. import quaternion as _quaternion
-from .._math import rescale, safe_norm
+from .._math import rescale
 from .._shapes import check_last_axis, reject
 from .sequences import elementary_matrix, elementary_quaternion, levi_civita, parse
 
@@ -80,7 +80,7 @@ def from_quaternion(q: Float[ArrayLike, "*batch 4"], seq: str) -> Float[Array, "
     """
     sequence = parse(seq)
     q = check_last_axis(q, 4, "q")
-    zero = jnp.all(q == 0, axis=-1)
+    zero = (q[..., 0] == 0) & (q[..., 1] == 0) & (q[..., 2] == 0) & (q[..., 3] == 0)
     q, _ = rescale(q)  # an exact power-of-two scale, so that the norms below cannot underflow
     # The algorithm is written for extrinsic axes (i, j, k); an intrinsic sequence is the
     # extrinsic one reversed.
@@ -142,6 +142,14 @@ def _wrap(angle: Float[Array, "*batch"]) -> Float[Array, "*batch"]:
     )
 
 
+def _safe_hypot(a: Array, b: Array) -> Array:
+    """``|(a, b)|`` as ``safe_norm`` computes it, from the two components (no stacked axis:
+    XLA:CPU reduces short last axes several times slower than it adds two arrays)."""
+    sq = a * a + b * b
+    nonzero = sq != 0
+    return jnp.where(nonzero, jnp.sqrt(jnp.where(nonzero, sq, 1)), 0)
+
+
 def half_angles(a, b, c, d):
     """Bernardes & Viollet's middle angle and half sums from the rotated (a, b, c, d):
     ``θ2 = 2 atan2(|(c, d)|, |(a, b)|)``, ``atan2(b, a)``, ``atan2(d, c)``, and where ``θ2`` is
@@ -151,7 +159,7 @@ def half_angles(a, b, c, d):
     ``(c, d)`` at ``θ2 = 0``, where that half angle is not used, so atan2 gets a harmless
     ``(0, 1)`` there (the double where).
     """
-    middle = 2 * jnp.arctan2(safe_norm(jnp.stack([c, d], -1)), safe_norm(jnp.stack([a, b], -1)))
+    middle = 2 * jnp.arctan2(_safe_hypot(c, d), _safe_hypot(a, b))
     band = _LOCK_ULPS * jnp.finfo(middle.dtype).eps
     at_zero, at_pi = middle <= band, middle >= jnp.pi - band
     half_sum = jnp.arctan2(jnp.where(at_pi, 0, b), jnp.where(at_pi, 1, a))

@@ -118,7 +118,8 @@ def to_davenport(
 def _to_davenport(q: Array, axes: Array, extrinsic: bool) -> tuple[Array, Array, Array]:
     units, bad_axes = _units(axes)
     unit, zero = _quaternion._normalize(q)
-    unit, units, zero, bad_axes = broadcast_batch((unit, 1), (units, 2), (zero, 0), (bad_axes, 0))
+    # Everything that depends on the axes alone is computed at the axes' own shape (often one
+    # set for the whole batch) and meets the quaternions only in the product below.
     # The algorithm is written for extrinsic axes; an intrinsic sequence is the reverse.
     n1, n2, n3 = (units[..., k, :] for k in ((0, 1, 2) if extrinsic else (2, 1, 0)))
     n12 = cross(n1, n2)
@@ -129,6 +130,17 @@ def _to_davenport(q: Array, axes: Array, extrinsic: bool) -> tuple[Array, Array,
     n12 = jnp.where(flipped[..., None], -n12, n12)
     lam = jnp.abs(lam)
     turned = _quaternion.multiply(_quaternion.from_rotvec(lam[..., None] * n2), unit)
+    unit, n1, n2, n12, turned, lam, flipped, zero, bad_axes = broadcast_batch(
+        (unit, 1),
+        (n1, 1),
+        (n2, 1),
+        (n12, 1),
+        (turned, 1),
+        (lam, 0),
+        (flipped, 0),
+        (zero, 0),
+        (bad_axes, 0),
+    )
     a, vec = turned[..., 0], turned[..., 1:]
     b, c, d = _dot(vec, n1), _dot(vec, n2), _dot(vec, n12)
     middle, half_sum, half_diff, at_zero, at_pi = half_angles(a, b, c, d)
