@@ -4,6 +4,7 @@ import diffrax as dfx
 import jax
 import jax.numpy as jnp
 import numpy as np
+import pytest
 
 import spinax
 from spinax import analysis
@@ -84,17 +85,54 @@ def test_broadcasts_over_time_and_bodies():
     assert analysis.angular_momentum_global(ys, inertia).shape == (5, 2, 3)
 
 
+_GRAVITY = spinax.Gravity(2.0, jnp.array([0.0, 0.0, 0.5]))  # 2 kg, centre 0.5 m up body z
+
+
+def test_gravity_potential_known_values_and_its_torque():
+    upright = spinax.State(jnp.array([1.0, 0, 0, 0]), jnp.zeros(3))
+    hanging = spinax.State(jnp.array([0.0, 1, 0, 0]), jnp.zeros(3))  # 180° about x
+    body = spinax.RigidBody(_INERTIA, _GRAVITY)
+    np.testing.assert_allclose(analysis.potential_energy(upright, body), 9.81, rtol=1e-15)
+    np.testing.assert_allclose(analysis.potential_energy(hanging, body), -9.81, rtol=1e-15)
+    # dV/dt along q̇ = ½ q ⊗ [0, ω] is minus the torque's power: V is the torque's potential.
+    q = spinax.quaternion.from_rotvec(jnp.array([0.4, -0.3, 0.2]))
+    omega = jnp.array([0.7, 0.1, -0.5])
+    q_dot = 0.5 * spinax.quaternion.multiply(q, jnp.concatenate([jnp.zeros(1), omega]))
+    potential = lambda q: analysis.potential_energy(spinax.State(q, omega), body)
+    _, dV = jax.jvp(potential, (q,), (q_dot,))
+    torque = _GRAVITY(0.0, spinax.State(q, omega))
+    np.testing.assert_allclose(dV, -jnp.dot(torque, omega), rtol=1e-14)
+
+
+def test_total_energy_of_sums_damping_and_laws_without_a_potential():
+    state = spinax.State(jnp.broadcast_to(_QUARTER_Z, (2, 4)), jnp.ones((2, 3)))
+    damped = spinax.RigidBody(_INERTIA, spinax.Damping(0.3) + _GRAVITY)
+    np.testing.assert_allclose(analysis.total_energy(state, damped), [3.0 + 9.81] * 2)
+    free = spinax.RigidBody(_INERTIA)
+    np.testing.assert_array_equal(analysis.total_energy(state, free), [3.0, 3.0])
+    for law in (spinax.BodyTorque(jnp.ones(3)), spinax.GlobalTorque(jnp.ones(3))):
+        with pytest.raises(ValueError, match="no potential energy"):
+            analysis.total_energy(state, spinax.RigidBody(_INERTIA, law))
+
+
 def test_invariants_inside_saveat_fn():
-    """Torque-free asymmetric body: E, |L| and L^G conserved by a tight Tsit5 run."""
-    state0 = spinax.State(
-        jnp.array([[0.5, 0.5, 0.5, 0.5], [1.0, 0, 0, 0]]),
-        jnp.array([[0.1, 2.0, 0.5], [1.0, -1.0, 0.3]]),
+    """One tight Tsit5 run of four bodies under ``Gravity`` with masses (0, 0, 1, 1): the first
+    two are torque-free, so E, |L| and L^G are conserved; the last two are tilted asymmetric
+    heavy tops, whose total energy ½ω·Iω + V is conserved while ½ω·Iω alone swings by a large
+    fraction. One run (one compilation) serves both."""
+    body = spinax.RigidBody(
+        _INERTIA, spinax.Gravity(jnp.array([0.0, 0.0, 1.0, 1.0]), jnp.array([0.1, 0.2, 0.3]))
     )
-    body = spinax.RigidBody(_INERTIA)
+    q0 = jnp.array([[0.6, 0.0, 0.0], [0.0, 0.0, 0.0], [0.6, 0.0, 0.0], [0.2, 1.0, -0.4]])
+    state0 = spinax.State(
+        spinax.quaternion.from_rotvec(q0),
+        jnp.array([[0.1, 2.0, 0.5], [1.0, -1.0, 0.3], [0.0, 0.5, 3.0], [1.0, -0.5, 0.2]]),
+    )
 
     def invariants(t, y, args):
         return (
             analysis.kinetic_energy(y, body),
+            analysis.total_energy(y, body),
             analysis.angular_momentum_norm(y, body),
             analysis.angular_momentum_global(y, body),
         )
@@ -108,8 +146,15 @@ def test_invariants_inside_saveat_fn():
         stepsize_controller=dfx.PIDController(rtol=1e-11, atol=1e-11),
         saveat=dfx.SaveAt(ts=jnp.linspace(0.0, 10.0, 11), fn=invariants),
     )
-    energy, norm, L_global = (np.asarray(x) for x in sol.ys)
-    assert energy.shape == (11, 2)
-    np.testing.assert_allclose(energy, np.broadcast_to(energy[0], energy.shape), rtol=1e-9)
-    np.testing.assert_allclose(norm, np.broadcast_to(norm[0], norm.shape), rtol=1e-9)
-    np.testing.assert_allclose(L_global, np.broadcast_to(L_global[0], L_global.shape), atol=1e-9)
+    kinetic, total, norm, L_global = (np.asarray(x) for x in sol.ys)
+    assert kinetic.shape == total.shape == (11, 4)
+    free, heavy = slice(0, 2), slice(2, 4)
+    for conserved in (kinetic[:, free], norm[:, free], total):
+        np.testing.assert_allclose(
+            conserved, np.broadcast_to(conserved[0], conserved.shape), rtol=1e-9
+        )
+    np.testing.assert_allclose(
+        L_global[:, free], np.broadcast_to(L_global[0, free], (11, 2, 3)), atol=1e-9
+    )
+    swing = np.ptp(kinetic[:, heavy], axis=0) / kinetic[0, heavy]
+    assert np.all(swing > 0.1), swing

@@ -141,3 +141,50 @@ def test_missing_matplotlib_says_how_to_install(monkeypatch):
     monkeypatch.setitem(sys.modules, "matplotlib.pyplot", None)
     with pytest.raises(ImportError, match=r"pip install 'spinax\[plot\]'"):
         plot.omega(T, np.zeros((11, 3)))
+
+
+def test_invariants_of_a_body_plot_its_total_energy():
+    """A heavy top turned about x, θ(t), with ω_x = √(2(E − V)): the total energy E is exact,
+    the kinetic energy is not. With the body its drift is round-off; with the inertia alone
+    the chart shows the kinetic energy's drift, |K(t) − K(0)| / K(0)."""
+    mass, height, energy = 2.0, 0.5, 20.0
+    theta = 0.3 * T
+    potential = mass * 9.81 * height * np.cos(theta)
+    w = np.sqrt(2 * (energy - potential))  # I_xx = 1
+    q = np.stack([np.cos(theta / 2), np.sin(theta / 2), 0 * T, 0 * T], axis=-1)
+    states = spinax.State(q, np.stack([w, 0 * T, 0 * T], axis=-1))
+    moments = spinax.PrincipalMoments(np.array([1.0, 2.0, 3.0]))
+    body = spinax.RigidBody(moments, spinax.Gravity(mass, np.array([0.0, 0.0, height])))
+    total, _ = plot.invariants(T, states, body, ax=_ax()).get_lines()
+    assert total.get_label() == "energy" and np.all(total.get_ydata() < 1e-14)
+    kinetic, _ = plot.invariants(T, states, moments, ax=_ax()).get_lines()
+    K = energy - potential
+    np.testing.assert_allclose(kinetic.get_ydata()[1:], (np.abs(K - K[0]) / K[0])[1:], rtol=1e-9)
+    assert kinetic.get_label() == "kinetic energy" and kinetic.get_ydata()[-1] > 1e-2
+
+
+def test_triads_mark_events_between_the_triads():
+    q = np.broadcast_to([1.0, 0, 0, 0], (3, 4))
+    ax = plot.triads(q, times=[0.0, 2.0, 4.0], ax=_ax(), spacing=2.5, events={3.0: "flip"})
+    (line,) = ax.get_lines()
+    np.testing.assert_allclose(line.get_xdata(), [3.75, 3.75])  # halfway between triads 1, 2
+    assert "flip (t = 3)" in [t.get_text() for t in ax.texts]
+    assert line.get_ydata()[1] < ax.get_ylim()[1]
+    with pytest.raises(ValueError, match="times"):
+        plot.triads(q, ax=_ax(), events={3.0: "flip"})
+
+
+def test_polhode_keeps_every_body_visible():
+    """A body at rest about a stable axis has a loop smaller than the line: it is drawn after
+    the larger curves, over them, with its own style and a marker at its start."""
+    big = np.stack([np.cos(T), np.sin(T), np.full_like(T, 0.2)], axis=-1)
+    tiny = np.broadcast_to([0.0, 0.0, 1.0], (11, 3))  # a point at the z pole
+    omega = np.stack([tiny, big, big * [1, 1, -1]], axis=1)
+    states = spinax.State(np.broadcast_to([1.0, 0, 0, 0], (11, 3, 4)), omega)
+    ax = plot.polhode(states, spinax.PrincipalMoments(np.array([1.0, 2.0, 3.0])), ax=_ax("3d"))
+    lines = {line.get_label(): line for line in ax.get_lines()}
+    assert ax.computed_zorder is False
+    assert lines["body 0"].get_zorder() > max(lines[k].get_zorder() for k in ("body 1", "body 2"))
+    assert len({(x.get_linestyle(), x.get_marker(), x.get_color()) for x in lines.values()}) == 3
+    assert lines["body 0"].get_marker() != "None" and lines["body 0"].get_markevery() == [0]
+    assert [t.get_text() for t in ax.get_legend().get_texts()] == ["body 0", "body 1", "body 2"]

@@ -1,5 +1,9 @@
 """Invariants and error measures of a run: energy, angular momentum, norm and orientation errors.
 
+``kinetic_energy`` is conserved by torque-free motion only; ``total_energy`` (kinetic plus the
+torque law's potential, ``potential_energy``) is conserved under ``Gravity`` too, and decreases
+under damping.
+
 All functions broadcast over leading axes (time, bodies), so they apply to ``sol.ys`` directly
 (``q (T, N, 4)`` against an inertia with leading axis N) and inside
 ``diffrax.SaveAt(fn=lambda t, y, args: kinetic_energy(y, inertia))``. ``inertia`` may be an
@@ -12,7 +16,16 @@ from jaxtyping import Array, ArrayLike, Float
 from . import quaternion
 from ._math import safe_norm
 from ._shapes import broadcast_batch, check_last_axis
-from .models import AbstractInertia, RigidBody, State
+from .models import (
+    AbstractInertia,
+    AbstractTorque,
+    Damping,
+    NoTorque,
+    ProportionalDamping,
+    RigidBody,
+    State,
+    TorqueSum,
+)
 
 __all__ = [
     "angular_momentum",
@@ -20,9 +33,14 @@ __all__ = [
     "angular_momentum_norm",
     "kinetic_energy",
     "orientation_error",
+    "potential_energy",
     "quaternion_norm_error",
     "relative_omega_error",
+    "total_energy",
 ]
+
+# Laws that store no energy: torque-free, or dissipative (they only ever remove energy).
+_NO_POTENTIAL = (NoTorque, Damping, ProportionalDamping)
 
 
 def __dir__() -> list[str]:
@@ -51,6 +69,49 @@ def kinetic_energy(state: State, inertia: AbstractInertia | RigidBody) -> Float[
     L = _inertia(inertia).apply(state.omega)
     omega, L = broadcast_batch((state.omega, 1), (L, 1))
     return 0.5 * jnp.sum(omega * L, axis=-1)
+
+
+def _potential(torque: AbstractTorque, state: State) -> Array:
+    if isinstance(torque, TorqueSum):
+        parts = (_potential(law, state) for law in torque.torques)
+        return sum(parts, jnp.zeros((), state.omega.dtype))
+    if isinstance(torque, _NO_POTENTIAL):
+        return jnp.zeros((), state.omega.dtype)
+    if hasattr(torque, "potential"):  # a conservative law (Gravity)
+        return torque.potential(state)
+    raise ValueError(
+        f"total_energy: the torque law {type(torque).__name__} has no potential energy (its "
+        "work is not a function of the orientation), so no energy is conserved; use "
+        "kinetic_energy"
+    )
+
+
+def potential_energy(state: State, body: RigidBody) -> Float[Array, "*batch"]:
+    """The potential energy ``V(q)`` of ``body``'s torque law (J).
+
+    ``Gravity``: ``V = −m g · (R r)`` (``Gravity.potential``); sums add their parts; no torque
+    and the damping laws store none (``V = 0``).
+
+    Raises:
+        ValueError: for a law without a potential (``BodyTorque``, ``GlobalTorque``,
+            ``TorqueFunction``): their work depends on the path, not on the orientation.
+    """
+    if not isinstance(body, RigidBody):
+        raise ValueError(f"potential_energy: expected a RigidBody; got {type(body)}")
+    V = _potential(body.torque, state)
+    return jnp.broadcast_to(V, jnp.broadcast_shapes(jnp.shape(V), state.omega.shape[:-1]))
+
+
+def total_energy(state: State, body: RigidBody) -> Float[Array, "*batch"]:
+    """Mechanical energy ``E = ½ ω^B · I ω^B + V(q)``: kinetic plus ``potential_energy``.
+
+    Conserved by the exact motion of a torque-free or heavy-top (``Gravity``) body, so its
+    drift along a run is the integrator's error; under damping it decreases at the rate
+    ``−ω · T_damping``.
+    """
+    if not isinstance(body, RigidBody):
+        raise ValueError(f"total_energy: expected a RigidBody; got {type(body)}")
+    return kinetic_energy(state, body) + potential_energy(state, body)
 
 
 def angular_momentum(

@@ -24,6 +24,10 @@ commands:
 
 Conventions: q = q^GB scalar first (q0, q1, q2, q3), Hamilton product; ω is the body-frame ω^B.
 Run 'spinax COMMAND --help' for a command's options.
+
+Compiled programs are kept in JAX's persistent cache ($XDG_CACHE_HOME/spinax/jax, default
+~/.cache/spinax/jax), so a second run starts faster; 'spinax --no-cache COMMAND' or
+SPINAX_NO_CACHE=1 turns it off (bench never uses it: it measures compilation).
 """
 
 _DELEGATED = {"bench": ("spinax.bench", "main"), "fit": ("spinax.fit.cli", "main")}
@@ -34,11 +38,14 @@ def _parser() -> argparse.ArgumentParser:
         prog="spinax",
         description=_DESCRIPTION,
         formatter_class=argparse.RawDescriptionHelpFormatter,
-        usage="spinax [-h] [--version] {demo,simulate,lecture,bench,fit} ...",
+        usage="spinax [-h] [--version] [--no-cache] {demo,simulate,lecture,bench,fit} ...",
     )
     from .. import __version__
 
     parser.add_argument("--version", action="version", version=f"spinax {__version__}")
+    parser.add_argument(
+        "--no-cache", action="store_true", help="do not use the persistent compilation cache"
+    )
     commands = parser.add_subparsers(dest="command", metavar="COMMAND", title=argparse.SUPPRESS)
 
     demo = commands.add_parser(
@@ -104,8 +111,9 @@ def main(argv: list[str] | None = None) -> int:
     """Run the ``spinax`` command with ``argv`` (default ``sys.argv[1:]``); returns the exit
     status: 0 on success, 1 on bad input (with a message on stderr), 2 on bad usage."""
     argv = sys.argv[1:] if argv is None else list(argv)
-    if argv and argv[0] in _DELEGATED:
-        return _delegate(argv[0], argv[1:])
+    no_cache = bool(argv) and argv[0] == "--no-cache"  # a top-level option, before COMMAND
+    if argv[no_cache:] and argv[no_cache] in _DELEGATED:
+        return _delegate(argv[no_cache], argv[no_cache + 1 :], no_cache)
     parser = _parser()
     try:
         args = parser.parse_args(argv)
@@ -114,6 +122,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.command is None:
         parser.print_help()
         return 0
+    from ._cache import enable
+
+    enable(args.no_cache)
     if args.command == "demo":
         from ._demo import run_demo
 
@@ -136,8 +147,10 @@ def main(argv: list[str] | None = None) -> int:
     return run_lecture()
 
 
-def _delegate(command: str, argv: list[str]) -> int:
-    """``spinax bench`` / ``spinax fit``: hand the rest of the line to their own ``main``."""
+def _delegate(command: str, argv: list[str], no_cache: bool = False) -> int:
+    """``spinax bench`` / ``spinax fit``: hand the rest of the line to their own ``main``
+    (``fit`` with the compilation cache unless ``no_cache``; ``bench`` measures compilation,
+    so it never uses the cache)."""
     import importlib
 
     module_name, function = _DELEGATED[command]
@@ -148,6 +161,10 @@ def _delegate(command: str, argv: list[str]) -> int:
             parser().parse_args(argv)
         except SystemExit as exit_:
             return int(exit_.code or 0)
+    if command == "fit":
+        from ._cache import enable
+
+        enable(no_cache)
     try:
         module = importlib.import_module(module_name)
     except ImportError as error:

@@ -117,17 +117,26 @@ def _charts(out: Path, body, ts, exact, runs) -> list[Path]:
     paths = [out / "omega.png"]
     figure.savefig(paths[-1], dpi=110)
 
-    figure = Figure(figsize=(11, 3.2), layout="constrained")
+    figure = Figure(figsize=(11, 3.4), layout="constrained")
     picks = np.linspace(0, np.searchsorted(ts, 12.0), 6).astype(int)
+    flips = _flip_times(ts, np.asarray(exact.omega))
     ax = figure.add_subplot()
-    plot.triads(np.asarray(exact.q[picks, FLIPPER]), times=ts[picks], ax=ax)
-    ax.set_title("body axes x (red), y (green), z (blue) of the flipping body")
+    plot.triads(
+        np.asarray(exact.q[picks, FLIPPER]),
+        times=ts[picks],
+        ax=ax,
+        events={float(t): "flip" for t in flips if ts[picks[0]] <= t <= ts[picks[-1]]},
+    )
+    ax.set_title(
+        "body axes x (red), y (green), z (blue) of the flipping body; at the flip (dashed) "
+        "ω_y changes sign and the y axis turns over"
+    )
     paths.append(out / "triads.png")
     figure.savefig(paths[-1], dpi=110)
 
     figure = Figure(figsize=(5, 5), layout="constrained")
     ax = figure.add_subplot(projection="3d")
-    plot.polhode(exact, body, ax=ax)
+    plot.polhode(exact, body, ax=ax, labels=[f"body {k}: {x}" for k, x in enumerate(LABELS)])
     ax.set_title(r"polhodes: $L^B/|L|$ on the body-frame sphere")
     paths.append(out / "polhode.png")
     figure.savefig(paths[-1], dpi=110)

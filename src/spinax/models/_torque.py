@@ -254,6 +254,14 @@ class Gravity(AbstractTorque):
         offset, weight_body = jnp.broadcast_arrays(self.offset, weight_body)
         return _like_omega(cross(offset, weight_body), state)
 
+    def potential(self, state: State) -> Float[Array, "*batch"]:
+        """The potential energy ``V = −m g · (R r) = −m (Rᵀ g) · r`` (J), zero when the
+        centre of mass is level with the pivot; its torque is ``T^B = r × (Rᵀ m g)`` above, so
+        ``½ ω·Iω + V`` is conserved (e.g. Goldstein, *Classical Mechanics*, 3rd ed., §5.7)."""
+        g_body = _to_body(state, _like_omega(self.g, state))
+        offset, g_body = jnp.broadcast_arrays(self.offset.astype(g_body.dtype), g_body)
+        return -self.mass.astype(g_body.dtype) * jnp.sum(offset * g_body, axis=-1)
+
     def on_components(self, inertia, components, t, q, omega, args=None):
         dtype = omega[0].dtype
         weight = c.scale(self.mass.astype(dtype), c.unstack(self.g.astype(dtype)))

@@ -11,6 +11,8 @@ from ._backend import axes
 
 _AXIS_COLOURS = ("tab:red", "tab:green", "tab:blue")
 _TINY = 1e-17  # floor for log axes: an exactly conserved invariant still shows up
+_LINE_STYLES = ("-", "--", "-.", ":")
+_MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*")
 
 
 def omega(
@@ -46,28 +48,41 @@ def omega(
 def invariants(
     t, states: State, inertia: AbstractInertia | RigidBody, *, ax: Any = None, label: str = ""
 ) -> Any:
-    """Relative drift of the kinetic energy and of |L| from their initial values, over time.
+    """Relative drift of the energy and of |L| from their initial values, over time.
 
-    ``|E(t) − E(0)| / E(0)`` and ``||L(t)| − |L(0)|| / |L(0)|`` (``spinax.analysis``); for a
-    batch the worst body at each time. Both are conserved by torque-free motion, so this is the
-    integrator's error there.
+    With a ``RigidBody`` the energy is the total one, kinetic plus the torque law's potential
+    (``spinax.analysis.total_energy``: conserved under ``Gravity`` as well as torque-free);
+    with an inertia model alone, the kinetic energy. The drift is ``|E(t) − E(0)| / (K(0) +
+    |V(0)|)`` (``K`` kinetic, ``V`` potential: a positive scale even where ``E(0) = 0``) and
+    ``||L(t)| − |L(0)|| / |L(0)|``; for a batch the worst body at each time. Both are conserved
+    by torque-free motion, so this is the integrator's error there (|L| is not conserved under
+    gravity).
 
     Args:
         t: times ``(T,)``.
         states: ``State`` with ``q (T, *batch, 4)``, ``ω (T, *batch, 3)``.
-        inertia: the bodies' inertia model or ``RigidBody``.
+        inertia: the bodies' ``RigidBody`` (total energy) or inertia model (kinetic energy).
         ax: axes (default: a new figure); the y axis is logarithmic.
         label: prefix for the legend entries (to compare runs on one axes).
     """
     ax = axes(ax)
-    energy = np.asarray(analysis.kinetic_energy(states, inertia))
+    kinetic = np.asarray(analysis.kinetic_energy(states, inertia))
+    if isinstance(inertia, RigidBody):
+        potential = np.asarray(analysis.potential_energy(states, inertia))
+        energy, name = kinetic + potential, "energy"
+        scale = np.abs(kinetic[:1]) + np.abs(potential[:1])
+    else:
+        energy, name, scale = kinetic, "kinetic energy", np.abs(kinetic[:1])
     momentum = np.asarray(analysis.angular_momentum_norm(states, inertia))
     colour = None  # one colour per run: energy solid, |L| dashed
-    for name, series, style in (("energy", energy, "-"), ("|L|", momentum, "--")):
-        drift = np.abs(series - series[:1]) / np.abs(series[:1])
+    for what, series, norm, style in (
+        (name, energy, scale, "-"),
+        ("|L|", momentum, np.abs(momentum[:1]), "--"),
+    ):
+        drift = np.abs(series - series[:1]) / norm
         worst = drift.reshape(drift.shape[0], -1).max(axis=-1)
         (line,) = ax.semilogy(
-            np.asarray(t), np.maximum(worst, _TINY), ls=style, color=colour, label=f"{label}{name}"
+            np.asarray(t), np.maximum(worst, _TINY), ls=style, color=colour, label=f"{label}{what}"
         )
         colour = line.get_color()
     ax.set(xlabel="t (s)", ylabel="relative drift")
@@ -92,6 +107,7 @@ def triads(
     spacing: float = 2.5,
     elev: float = 20.0,
     azim: float = -80.0,
+    events: Mapping[float, str] | None = None,
 ) -> Any:
     """The body axes ``e_x, e_y, e_z`` (red, green, blue; the columns of ``R^GB``), in a row.
 
@@ -101,10 +117,13 @@ def triads(
 
     Args:
         q: orientations ``q^GB`` of one body at K chosen times, ``(K, 4)``.
-        times: the K times, written under each triad.
+        times: the K times, increasing, written under each triad.
         ax: 2D axes (default: a new figure).
         spacing: distance between consecutive triads, in units of an axis' length.
         elev, azim: the viewing direction, degrees.
+        events: ``{time: label}``, e.g. ``{6.1: "flip"}``: each drawn as a dashed line
+            between the triads, where its time falls between theirs (linearly), labelled
+            above the row; needs ``times``.
     """
     ax = axes(ax, figsize=(7.0, 2.0))
     R = np.asarray(quaternion.to_matrix(np.asarray(q)))
@@ -126,7 +145,17 @@ def triads(
             )
         if times is not None:
             ax.text(x0, -1.3, f"t = {float(np.asarray(times)[k]):.3g}", ha="center", va="top")
-    ax.set(xlim=(-1.2, (len(R) - 1) * spacing + 1.2), ylim=(-1.75, 1.2), aspect="equal")
+    top = 1.2
+    if events:
+        if times is None:
+            raise ValueError("triads: events need the triads' times")
+        top = 1.75
+        positions = spacing * np.arange(len(R))
+        for when, text in events.items():
+            x = float(np.interp(when, np.asarray(times, dtype=float), positions))
+            ax.plot([x, x], [-1.2, 1.25], color="0.35", lw=1.0, ls="--")
+            ax.text(x, 1.3, f"{text} (t = {when:.3g})", ha="center", va="bottom", color="0.2")
+    ax.set(xlim=(-1.2, (len(R) - 1) * spacing + 1.2), ylim=(-1.75, top), aspect="equal")
     ax.set_axis_off()
     return ax
 
@@ -142,7 +171,9 @@ def polhode(
 
     Torque-free motion keeps ``L^B`` on the intersection of the momentum sphere and the energy
     ellipsoid: closed loops around the major and minor axes, the separatrix through the
-    intermediate axis.
+    intermediate axis. Each body has its own colour, line style and a marker at its start
+    (``t = 0``); the smallest curves are drawn last, so a body spinning close to a stable axis
+    (a loop smaller than the line width) still shows as its marker.
 
     Args:
         states: ``State`` with ``ω (T, 3)`` or ``(T, N, 3)`` (one curve per body).
@@ -156,13 +187,39 @@ def polhode(
     L = L / np.linalg.norm(L, axis=-1, keepdims=True)
     curves = L.reshape(L.shape[0], -1, 3)
     u, v = np.meshgrid(np.linspace(0, 2 * np.pi, 30), np.linspace(0, np.pi, 15))
-    ax.plot_wireframe(np.cos(u) * np.sin(v), np.sin(u) * np.sin(v), np.cos(v), lw=0.2, color="0.7")
+    sphere = (np.cos(u) * np.sin(v), np.sin(u) * np.sin(v), np.cos(v))
+    ax.plot_wireframe(*sphere, lw=0.2, color="0.7", zorder=1)
     if labels is None:
         labels = [f"body {n}" for n in range(curves.shape[1])]
-    for n, label in zip(range(curves.shape[1]), labels, strict=True):
-        ax.plot(*curves[:, n].T, lw=1.2, label=label)
+    labels = list(labels)
+    if len(labels) != curves.shape[1]:
+        raise ValueError(f"polhode: {curves.shape[1]} bodies but {len(labels)} labels")
+    # A body spinning near a stable axis has a loop too small to see, and another body's curve
+    # may pass over it: draw in our order (not by depth), the smallest curves last, each with
+    # its own line style and a marker at its start, so every body stays visible.
+    ax.computed_zorder = False
+    extent = np.ptp(curves, axis=0).max(axis=-1)
+    for rank, n in enumerate(np.argsort(-extent, kind="stable")):
+        ax.plot(
+            *curves[:, n].T,
+            lw=1.2,
+            ls=_LINE_STYLES[n % len(_LINE_STYLES)],
+            marker=_MARKERS[n % len(_MARKERS)],
+            markevery=[0],
+            ms=6,
+            color=f"C{n}",
+            label=labels[n],
+            zorder=2 + rank,
+        )
     if curves.shape[1] > 1:
-        ax.legend(loc="upper left", fontsize="small")
+        handles, names = ax.get_legend_handles_labels()
+        order = np.argsort([labels.index(name) for name in names], kind="stable")
+        ax.legend(
+            [handles[i] for i in order],
+            [names[i] for i in order],
+            loc="upper left",
+            fontsize="small",
+        )
     unit = [-1, 0, 1]  # on a unit sphere three ticks per axis suffice, and do not collide
     ax.set(xlabel=r"$L_x/|L|$", ylabel=r"$L_y/|L|$", zlabel=r"$L_z/|L|$")
     ax.set(xticks=unit, yticks=unit, zticks=unit)
