@@ -96,7 +96,7 @@ if "--fit" in sys.argv:  # the slow tier: two fits cost two thirds of the run
     # fit: recover the moments of the N bodies from their exact (noise-free) motion.
     free = spinax.RigidBody(spinax.PrincipalMoments(moments), spinax.NoTorque())
     observed = spinax.integrate(free, state0, 0.0, 2.0, saveat=saveat, **rkmk4).ys  # compiled above
-    data = Observations(ts, np.moveaxis(np.asarray(observed.q), 0, 1))
+    data = Observations(ts, observed.q)  # time first, as integrate returns it
     torque = spinax.BodyTorque(jnp.zeros((N, 3)))
     start = jnp.log(moments * jnp.array([[1.1, 0.95, 1.05]]))
     model = Model(PositiveMoments(start), torque, q0=q0, omega0=omega0)

@@ -7,6 +7,7 @@ To keep compilation to a few programs, the scenes that share a model structure a
 batch (each body its own parameters), and the tests below read their rows.
 """
 
+import re
 import time
 
 import diffrax as dfx
@@ -130,13 +131,13 @@ def principal_batch(scenes):
     log_starts[-1] = np.nan
     start = PositiveMoments(log_starts)
     model = _model(start, stack(scenes["torques"]), stack(scenes["q0"]), stack(scenes["omega0"]))
-    data = Observations(T, np.concatenate([clean, noisy, clean[:1]]))
+    data = Observations(T, np.moveaxis(np.concatenate([clean, noisy, clean[:1]]), 0, 1))
     began = time.perf_counter()
     with pytest.warns(RuntimeWarning, match=rf"not finite for bodies \[{N_BATCH + 2 + N_TRIALS}\]"):
         result = fit(model, data, steps=0, noise=NOISE, **DIRECT, **FIT)
     jax.block_until_ready(result.model)
     wall = time.perf_counter() - began
-    print(f"\nPositiveMoments batch of {data.q.shape[0]} bodies: fit incl. compile {wall:.1f} s")
+    print(f"\nPositiveMoments batch of {data.q.shape[1]} bodies: fit incl. compile {wall:.1f} s")
     return result, moments, wall
 
 
@@ -170,6 +171,12 @@ def test_torque_free_determines_only_ratios(principal_batch):
 
 def test_batch_recovers_every_body(principal_batch):
     result, moments, _wall = principal_batch
+    text = repr(result)
+    n = N_BATCH + 2 + N_TRIALS + 1
+    assert text.startswith(f"FitResult of {n} bodies\nbody 0: loss ")
+    assert "body 2: loss" in text and "body 3:" not in text
+    assert f"... {n - 3} more bodies" in text and "only the ratios" in text  # body 1
+    assert result.summary(5).startswith("loss ") and "I3" in result.summary(5)
     fitted = np.asarray(result.model.inertia.diagonal()[2 : N_BATCH + 2])
     np.testing.assert_allclose(fitted, moments[2:], rtol=1e-6)
     assert np.asarray(result.diagnostics.polish_converged[: N_BATCH + 2]).all()
@@ -203,6 +210,13 @@ def test_physical_moments_recovery(scenes):
     model = _model(start, TORQUE, Q0, OMEGA0)
     data = Observations(T, scenes["q"][0])
     result = fit(model, data, steps=0, **DIRECT, **FIT)
+    # print(result) is the readable report, not array shapes.
+    text = repr(result)
+    assert str(result) == text and text.startswith("FitResult: loss ")
+    assert "converged" in text and "Fisher information: rank 3 of 3" in text
+    shown = [float(re.search(rf"{k} += +(\S+) ±", text).group(1)) for k in ("I1", "I2", "I3")]
+    np.testing.assert_allclose(shown, MOMENTS, rtol=1e-6)
+    assert "f64[" not in text and "Array" not in text
     np.testing.assert_allclose(result.model.inertia.diagonal(), MOMENTS, rtol=1e-6)
     assert isinstance(result.model.inertia, PhysicalMoments)
     fitted = result.diagnostics.identifiability
@@ -301,7 +315,7 @@ def test_fit_rejects_bad_arguments(scenes):
     with pytest.raises(ValueError, match="Observations"):
         fit(model, {"t": T, "q": scenes["q"][0]})
     with pytest.raises(ValueError, match="batch shape"):
-        fit(model, Observations(T, scenes["q"][:2]))
+        fit(model, Observations(T, np.moveaxis(scenes["q"][:2], 0, 1)))
     frozen = _model(PositiveMoments.from_inertia(MOMENTS), TORQUE, Q0, OMEGA0, fit_inertia=False)
     with pytest.raises(ValueError, match="no free parameters"):
         fit(frozen, data)
@@ -363,7 +377,7 @@ def test_batch_of_256_bodies():
     model = _model(
         PositiveMoments.from_inertia(moments * OFF), torques[rows], q0[rows], omega0[rows]
     )
-    data = Observations(T, q)
+    data = Observations(T, np.moveaxis(q, 0, 1))
     began = time.perf_counter()
     result = fit(model, data, steps=0, progress=False, **FIT)
     jax.block_until_ready(result.model)
@@ -379,7 +393,9 @@ def test_noise_50_trials(scenes):
     model = _model(
         PositiveMoments.from_inertia(rep(MOMENTS * OFF)), rep(TORQUE), rep(Q0), rep(OMEGA0)
     )
-    result = fit(model, Observations(T, noisy), steps=0, noise=NOISE, **DIRECT, **FIT)
+    result = fit(
+        model, Observations(T, np.moveaxis(noisy, 0, 1)), steps=0, noise=NOISE, **DIRECT, **FIT
+    )
     fitted = np.asarray(result.model.inertia.diagonal())
     errors = np.asarray(result.diagnostics.identifiability.standard_errors)
     covered = np.all(np.abs(fitted - MOMENTS) <= 3 * errors, axis=1)

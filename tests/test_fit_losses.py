@@ -188,9 +188,9 @@ def test_near_unit_quaternions_are_normalised_and_batches_broadcast_times():
     t, q = _good()
     data = Observations(t, q * (1 + 1e-5))
     np.testing.assert_allclose(np.linalg.norm(data.q, axis=-1), 1, rtol=1e-15)
-    batch = Observations(t, np.stack([q, q, q]))
-    assert batch.t.shape == (3, 5) and batch.batch_shape == (3,)
-    t2 = np.stack([t, t, t])
-    t2[1, 3] = t2[1, 2]
-    with pytest.raises(ValueError, match=r"duplicate time at index \(1, 2\)"):
-        Observations(t2, np.stack([q, q, q]))
+    batch = Observations(t, np.stack([q, q, q], axis=1))  # time first, (T, N, 4)
+    assert batch.t.shape == (5, 3) and batch.batch_shape == (3,)
+    t2 = np.stack([t, t, t], axis=1)
+    t2[3, 1] = t2[2, 1]
+    with pytest.raises(ValueError, match="duplicate time at index 2 of body 1"):
+        Observations(t2, np.stack([q, q, q], axis=1))

@@ -20,7 +20,7 @@ import optax
 from jax.flatten_util import ravel_pytree
 from jaxtyping import Array, Bool, Float, Int
 
-from ._data import Observations
+from ._data import Observations, bodies_leading
 from ._identifiability import Identifiability, _analyse, _reported_names, default_threshold
 from ._levenberg_marquardt import levenberg_marquardt
 from ._losses import Loss, as_loss
@@ -49,7 +49,7 @@ class Diagnostics(eqx.Module):
 
 
 class FitResult(eqx.Module):
-    """What ``fit`` returns.
+    """What ``fit`` returns; ``print(result)`` shows its ``summary()``.
 
     Attributes:
         model: the fitted model.
@@ -60,6 +60,42 @@ class FitResult(eqx.Module):
     model: Model
     loss_history: Float[Array, "steps ..."]
     diagnostics: Diagnostics
+
+    def summary(self, index: int | None = None, *, bodies: int = 3) -> str:
+        """A readable report: the loss before and after, the polish, and each fitted
+        quantity with its standard error (``Identifiability.summary``).
+
+        Args:
+            index: one body of a batch; default all of them, up to ``bodies``.
+            bodies: how many bodies of a batch to show when ``index`` is ``None``.
+        """
+        d = self.diagnostics
+        batch = np.shape(d.loss)
+        if index is not None or not batch:
+            pick = (lambda x: np.asarray(x)) if index is None else (lambda x: np.asarray(x)[index])
+            converged = "converged" if bool(pick(d.polish_converged)) else "not converged"
+            head = (
+                f"loss {float(pick(d.initial_loss)):.3e} -> {float(pick(d.loss)):.3e} "
+                f"({self.loss_history.shape[0]} optimiser steps, Levenberg-Marquardt polish: "
+                f"{int(pick(d.polish_steps))} steps, {converged})"
+            )
+            return head + "\n" + d.identifiability.summary(index)
+        n = batch[0]
+        parts = [f"FitResult of {n} bodies"]
+        for k in range(min(n, bodies)):
+            parts.append(f"body {k}: " + self.summary(k))
+        if n > bodies:
+            parts.append(f"... {n - bodies} more bodies: result.summary(index) shows one")
+        return "\n".join(parts)
+
+    def __repr__(self) -> str:
+        if any(isinstance(x, jax.core.Tracer) for x in jax.tree.leaves(self)):
+            return eqx.tree_pformat(self)  # inside a transformation: no values to show
+        if not np.shape(self.diagnostics.loss):
+            return "FitResult: " + self.summary()
+        return self.summary()
+
+    __str__ = __repr__
 
 
 @eqx.filter_jit
@@ -226,6 +262,8 @@ def fit(
     free, fixed = eqx.partition(model, model.free())
     if not jax.tree.leaves(free):
         raise ValueError("fit: the model has no free parameters (every fit_* flag is False)")
+    dtype = data.q.dtype
+    data = bodies_leading(data)  # the fit maps over bodies
     reference_trace = jnp.trace(model.inertia.tensor(), axis1=-2, axis2=-1)
 
     history = []
@@ -243,13 +281,13 @@ def fit(
     if bar is not None:
         bar.close()
     shape = (0, *data.batch_shape)
-    loss_history = jnp.stack(history) if history else jnp.zeros(shape, data.q.dtype)
+    loss_history = jnp.stack(history) if history else jnp.zeros(shape, dtype)
 
     if polish and stages < 1:
         raise ValueError(f"fit: stages must be >= 1; got {stages}")
     if xtol is None:
-        xtol = 1e-12 if data.q.dtype == jnp.float64 else 1e-5
-    threshold = default_threshold(data.q.dtype)
+        xtol = 1e-12 if dtype == jnp.float64 else 1e-5
+    threshold = default_threshold(dtype)
     config = (stages if polish else 0, polish_steps, xtol, noise, threshold, threshold)
     free, initial, final, polish_count, converged, report = _finish(
         free, fixed, data, loss, simulation.forward(), reference_trace, config, batched

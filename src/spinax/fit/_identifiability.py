@@ -24,7 +24,7 @@ from jax.flatten_util import ravel_pytree
 from jaxtyping import Array, Bool, Float, Int
 
 from ..models import AbstractDiagonalInertia
-from ._data import Observations
+from ._data import Observations, bodies_leading
 from ._losses import Loss, as_loss
 from ._model import Model, Simulation
 from ._parameterisation import AbstractInertiaParameterisation
@@ -282,6 +282,14 @@ def identifiability(
     batched = model.batch_shape != ()
     single = jax.tree.map(lambda x: x[0], model) if batched else model
     out = _identifiability(
-        free, fixed, data, loss, simulation.forward(), noise, rtol, scale_tolerance, batched
+        free,
+        fixed,
+        bodies_leading(data),
+        loss,
+        simulation.forward(),
+        noise,
+        rtol,
+        scale_tolerance,
+        batched,
     )
     return Identifiability(names=_reported_names(single), noise_estimated=noise is None, **out)

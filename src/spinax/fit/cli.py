@@ -30,12 +30,6 @@ from ._parameterisation import PhysicalMoments, PhysicalTensor, PositiveMoments
 MODELS = {"principal": PositiveMoments, "physical": PhysicalMoments, "tensor": PhysicalTensor}
 
 
-def _bodies_first(raw: dict) -> dict:
-    """``load_trajectory``'s time-first arrays ``(T, N, k)`` as ``Observations`` takes them,
-    ``(N, T, k)``."""
-    return {k: np.moveaxis(v, 0, 1) if v.ndim == 3 else v for k, v in raw.items()}
-
-
 @contextlib.contextmanager
 def _heartbeat(enabled: bool, first: float = 5.0, every: float = 15.0):
     """Print ``still fitting (N s)`` on stderr after ``first`` seconds and then every ``every``
@@ -69,8 +63,8 @@ def _heartbeat(enabled: bool, first: float = 5.0, every: float = 15.0):
 
 def _initial_omega(t: np.ndarray, q: np.ndarray) -> np.ndarray:
     """``ω^B ≈ log(q(t0)* ⊗ q(t1)) / (t1 − t0)``: the body-frame rotation over the first step."""
-    step = quaternion.multiply(quaternion.conjugate(q[..., 0, :]), q[..., 1, :])
-    return np.asarray(quaternion.to_rotvec(step)) / (t[..., 1] - t[..., 0])[..., None]
+    step = quaternion.multiply(quaternion.conjugate(q[0]), q[1])  # time first
+    return np.asarray(quaternion.to_rotvec(step)) / (t[1] - t[0])[..., None]
 
 
 def _model(args, data: Observations, raw: dict) -> Model:
@@ -80,9 +74,9 @@ def _model(args, data: Observations, raw: dict) -> Model:
     batch = data.batch_shape
     guess = np.broadcast_to(guess, (*batch, 3))
     inertia = MODELS[args.model].from_inertia(jnp.asarray(guess))
-    q0 = np.asarray(data.q[..., 0, :])
+    q0 = np.asarray(data.q[0])
     if raw.get("omega") is not None:
-        omega0 = np.asarray(raw["omega"])[..., 0, :]
+        omega0 = np.asarray(raw["omega"])[0]
     else:
         omega0 = _initial_omega(np.asarray(data.t), np.asarray(data.q))
     torque = BodyTorque(jnp.zeros((*batch, 3))) if args.torque == "body" else NoTorque()
@@ -104,8 +98,8 @@ def _plot(path: str, data: Observations, fitted: Model) -> None:
     import matplotlib.pyplot as plt
 
     single = jax.tree.map(lambda x: x[0], fitted) if data.batch_shape else fitted
-    t = np.asarray(data.t[0] if data.batch_shape else data.t)
-    observed = np.asarray(data.q[0] if data.batch_shape else data.q)
+    t = np.asarray(data.t[:, 0] if data.batch_shape else data.t)
+    observed = np.asarray(data.q[:, 0] if data.batch_shape else data.q)
     predicted = np.array(predict(single, t).q)
     # q and −q are one orientation: show the fitted curve in the observed hemisphere.
     predicted *= np.sign(np.sum(observed * predicted, axis=-1, keepdims=True) + 1e-300)
@@ -136,9 +130,10 @@ def main(argv: list[str] | None = None) -> int:
     from ..io import load_trajectory
 
     try:
-        raw = _bodies_first(load_trajectory(args.file))
+        raw = load_trajectory(args.file)  # time first, as Observations takes it
         omega = raw.get("omega") if args.omega_noise is not None else None
-        data = Observations(raw["t"], raw["q"], omega)
+        bodies = raw["q"].shape[1] if raw["q"].ndim == 3 else None
+        data = Observations(raw["t"], raw["q"], omega, bodies=bodies)
         model = _model(args, data, raw)
     except OSError as error:
         print(f"spinax fit: {args.file}: {error.strerror or error}", file=sys.stderr)
@@ -155,7 +150,7 @@ def main(argv: list[str] | None = None) -> int:
         bodies = int(np.prod(data.batch_shape))
         print(
             f"spinax fit: {args.file}: {bodies} bod{'y' if bodies == 1 else 'ies'} × "
-            f"{data.t.shape[-1]} observations: {args.steps} Adam steps, then the "
+            f"{data.t.shape[0]} observations: {args.steps} Adam steps, then the "
             "Levenberg-Marquardt polish (each compiles first)",
             file=sys.stderr,
         )
@@ -165,7 +160,7 @@ def main(argv: list[str] | None = None) -> int:
     diagnostics = result.diagnostics
     n = int(np.prod(data.batch_shape))
     print(
-        f"spinax fit: {args.file}: {data.t.shape[-1]} observations, model {args.model}, "
+        f"spinax fit: {args.file}: {data.t.shape[0]} observations, model {args.model}, "
         f"torque {args.torque}"
     )
     for i in range(n):
