@@ -1,9 +1,15 @@
 """Test configuration: float64, strict dtype promotion and rank-promotion errors."""
 
+import os
+
 import jax
 import numpy as np
 import pytest
 
+# The spinax command turns on JAX's persistent compilation cache in the user's cache folder;
+# tests that run it in-process must neither write there nor change how this session compiles
+# (the cache's own tests run the command in subprocesses with their own cache folder).
+os.environ.setdefault("SPINAX_NO_CACHE", "1")
 jax.config.update("jax_enable_x64", True)
 jax.config.update("jax_numpy_rank_promotion", "raise")
 jax.config.update("jax_numpy_dtype_promotion", "strict")

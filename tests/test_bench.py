@@ -170,3 +170,29 @@ def test_solver_ratios_use_the_faster_baseline_measurement():
         (_throughput.BASELINE, "jax.jit, again at the end", 10, 4.0, 0.0),
     ]
     assert _throughput.solver_ratios(rows) == [("A", "spinax.integrate", 10, 8.0, 2.0)]
+
+
+def test_help_lists_every_benchmark_with_what_it_measures(capsys):
+    """``spinax bench --help`` and ``python -m spinax.bench --help``: plain text (no RST
+    markup), one line per benchmark saying what it measures and how long a full run takes."""
+    import subprocess
+    import sys
+
+    from spinax.bench._cli import ABOUT, BENCHMARKS
+    from spinax.cli import main as spinax_main
+
+    assert spinax_main(["bench", "--help"]) == 0
+    text = capsys.readouterr().out
+    module = subprocess.run(
+        [sys.executable, "-m", "spinax.bench", "--help"], capture_output=True, text=True
+    )
+    assert module.returncode == 0 and module.stdout.split("\n", 1)[1] == text.split("\n", 1)[1]
+    assert "``" not in text and ":func:" not in text
+    assert set(BENCHMARKS) <= set(ABOUT)
+    listed = text.split("benchmarks (", 1)[1]
+    for name, (what, how_long) in ABOUT.items():
+        line = next(line for line in listed.splitlines() if line.startswith(f"  {name} "))
+        assert line.split(name, 1)[1].split()[0] == what.split()[0]
+        assert how_long == "" or name in BENCHMARKS
+    words = " ".join(listed.split())
+    assert "rotation" in listed and "scipy's Rotation on the JAX backend" in words

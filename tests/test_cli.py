@@ -327,3 +327,61 @@ def test_help_answers_without_importing_jax():
     )
     done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
+
+
+_CACHE_PROBE = """
+import sys, jax, jax.numpy as jnp
+from spinax.cli import main
+assert main(sys.argv[1:]) == 0  # the command's own set-up turns the cache on (or not)
+jax.config.update("jax_persistent_cache_min_compile_time_secs", 0)  # keep even a tiny program
+print(float(jax.jit(lambda x: jnp.sin(x) @ x)(jnp.ones(3))))
+"""
+
+
+def test_the_command_fills_the_compilation_cache(tmp_path):
+    """In a fresh process (JAX sets its cache up once per process): the command points JAX's
+    persistent cache at $XDG_CACHE_HOME/spinax/jax, where compiled programs then appear."""
+    import os
+
+    env = {**os.environ, "SPINAX_NO_CACHE": "", "XDG_CACHE_HOME": str(tmp_path)}
+    run = subprocess.run(
+        [sys.executable, "-c", _CACHE_PROBE, "simulate", "--list"],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert run.returncode == 0, run.stderr
+    assert "tennis-racket" in run.stdout  # the command ran: the built-in scenes were listed
+    assert any((tmp_path / "spinax" / "jax").iterdir())
+
+
+def test_no_cache_option_and_environment_turn_the_cache_off(monkeypatch, tmp_path, capsys):
+    from spinax.cli import _cache
+
+    calls = []
+    monkeypatch.setattr(_cache, "enable", lambda no_cache=False: calls.append(no_cache))
+    assert main(["--no-cache", "simulate", "--list"]) == 0
+    assert main(["simulate", "--list"]) == 0
+    assert main(["--no-cache", "fit", "--help"]) == 0  # answered before anything compiles
+    assert calls == [True, False]
+    monkeypatch.undo()
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    monkeypatch.setenv("SPINAX_NO_CACHE", "1")
+    assert _cache.enable() is None
+    monkeypatch.setenv("SPINAX_NO_CACHE", "")
+    assert _cache.enable(no_cache=True) is None
+    assert not (tmp_path / "spinax").exists()  # nothing created, JAX's settings untouched
+
+
+def test_cache_folder_follows_xdg_and_home(monkeypatch, tmp_path):
+    from spinax.cli._cache import cache_dir, disabled_by_environment
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    assert cache_dir() == tmp_path / "spinax" / "jax"
+    monkeypatch.setenv("XDG_CACHE_HOME", "")
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    assert cache_dir() == tmp_path / "home" / ".cache" / "spinax" / "jax"
+    for value, off in (("1", True), ("yes", True), ("0", False), ("", False), ("false", False)):
+        monkeypatch.setenv("SPINAX_NO_CACHE", value)
+        assert disabled_by_environment() is off

@@ -6,14 +6,72 @@ from pathlib import Path
 
 BENCHMARKS = ("work-precision", "stability", "throughput", "exact-path")
 
+# What ``--help`` lists: what each benchmark measures, and how long a full run takes on the
+# 2-core AMD EPYC (Zen 3, AVX2) the documented figures come from (docs/benchmarks.md).
+ABOUT = {
+    "work-precision": (
+        "final orientation and ω error against wall time and torque evaluations per body, "
+        "every solver over a range of steps or tolerances, every scene",
+        "about 7 min",
+    ),
+    "stability": (
+        "largest stable step against stiffness, energy and |q| drift over 100,000 steps, "
+        "Euler angles at gimbal lock against quaternions",
+        "MEASURE",
+    ),
+    "throughput": (
+        "particle-steps per second of every fixed-step solver against plain diffrax RK4, "
+        "numba, numpy, jax-md and scipy",
+        "about 4 min",
+    ),
+    "exact-path": (
+        "integrate's closed form against Renormalise(Tsit5) for 10,000 torque-free bodies, "
+        "and one batched state against vmap over diffeqsolve",
+        "MEASURE",
+    ),
+    "rotation": (
+        "spinax.Rotation against scipy's Rotation on the JAX backend, operation by operation",
+        "",
+    ),
+}
+
+_EPILOG = (
+    "benchmarks (the time of a full run on a 2-core AMD EPYC; --quick: tiny sizes, a smoke "
+    "run):\n"
+    + "\n".join(
+        f"  {name:15s} {what}" + (f" ({how_long})" if how_long else "")
+        for name, (what, how_long) in ABOUT.items()
+    )
+    + "\n\nEach writes Markdown tables (and PNG charts with matplotlib) into --out; timings "
+    "exclude compilation unless a table says otherwise."
+)
+
+
+class _Wrapped(argparse.RawDescriptionHelpFormatter):
+    """Keeps the epilog's lines, wrapping each long one under its text column."""
+
+    def _fill_text(self, text, width, indent):
+        import textwrap
+
+        lines = []
+        for line in text.splitlines():
+            hang = " " * (18 if line.startswith("  ") and not line.startswith("   ") else 0)
+            lines += textwrap.wrap(line, width, subsequent_indent=hang) or [""]
+        return "\n".join(indent + line for line in lines)
+
 
 def main(argv: list[str] | None = None) -> int:
     """Run one benchmark and write its Markdown tables (and PNG charts) into ``--out``.
 
     Returns the exit status (0 on success), so ``spinax bench`` can pass it on.
     """
-    parser = argparse.ArgumentParser(prog="spinax bench", description=__doc__)
-    parser.add_argument("benchmark", choices=BENCHMARKS)
+    parser = argparse.ArgumentParser(
+        prog="spinax bench",
+        description="Speed and accuracy benchmarks of spinax (also python -m spinax.bench).",
+        epilog=_EPILOG,
+        formatter_class=_Wrapped,
+    )
+    parser.add_argument("benchmark", choices=BENCHMARKS, metavar="BENCHMARK", help="see below")
     parser.add_argument("--out", type=Path, required=True, help="folder for tables and charts")
     parser.add_argument("--quick", action="store_true", help="tiny sizes (a smoke run)")
     options = parser.parse_args(argv)
