@@ -143,6 +143,19 @@ def _charts(out: Path, body, ts, exact, runs) -> list[Path]:
     return paths
 
 
+def _compilation_note() -> str:
+    """What the first seconds are: JAX compiling, and whether the programs are cached."""
+    import jax
+
+    folder = jax.config.values.get("jax_compilation_cache_dir")
+    kept = (
+        f"programs that can be kept are cached in {folder}, so a later run compiles less"
+        if folder
+        else "the compilation cache is off"
+    )
+    return f"  JAX compiles each computation on its first call (seconds each); {kept}"
+
+
 def run_demo(out: str) -> int:
     """The ``spinax demo`` command; returns the exit status."""
     from ..io import save_trajectory
@@ -156,6 +169,7 @@ def run_demo(out: str) -> int:
     print(f"spinax demo: {len(OMEGA0)} bodies, moments {MOMENTS} kg m², t = 0 .. {T_END:g} s")
     for k, (label, w) in enumerate(zip(LABELS, OMEGA0, strict=True)):
         print(f"  body {k}: ω0 = {w} rad/s, {label}")
+    print(_compilation_note())
     body, ts, exact, runs, rows = _runs()
     flips = _flip_times(ts, np.asarray(exact.omega))
     print(f"  body {FLIPPER} flips at t ≈ " + ", ".join(f"{t:.2f}" for t in flips) + " s (exact)")
