@@ -113,6 +113,19 @@ def test_total_energy_of_sums_damping_and_laws_without_a_potential():
     for law in (spinax.BodyTorque(jnp.ones(3)), spinax.GlobalTorque(jnp.ones(3))):
         with pytest.raises(ValueError, match="no potential energy"):
             analysis.total_energy(state, spinax.RigidBody(_INERTIA, law))
+        assert not analysis.has_potential(law) and not analysis.has_potential(law + _GRAVITY)
+    assert analysis.has_potential(damped.torque) and analysis.has_potential(free.torque)
+
+    class Spring(spinax.models.AbstractTorque):  # a user's conservative law: V = ½ k |q_vec|²
+        def __call__(self, t, state, args=None):
+            return jnp.zeros_like(state.omega)
+
+        def potential(self, state):
+            return 0.5 * jnp.sum(state.q[..., 1:] ** 2, axis=-1)
+
+    sprung = spinax.RigidBody(_INERTIA, Spring() + _GRAVITY)
+    expected = 3.0 + 9.81 + 0.5 * np.sin(np.pi / 4) ** 2
+    np.testing.assert_allclose(analysis.total_energy(state, sprung), [expected] * 2, rtol=1e-15)
 
 
 def test_invariants_inside_saveat_fn():

@@ -161,6 +161,10 @@ def test_invariants_of_a_body_plot_its_total_energy():
     K = energy - potential
     np.testing.assert_allclose(kinetic.get_ydata()[1:], (np.abs(K - K[0]) / K[0])[1:], rtol=1e-9)
     assert kinetic.get_label() == "kinetic energy" and kinetic.get_ydata()[-1] > 1e-2
+    pushed = spinax.RigidBody(moments, spinax.BodyTorque(np.ones(3)))  # no potential
+    pushed_line, _ = plot.invariants(T, states, pushed, ax=_ax()).get_lines()
+    assert pushed_line.get_label() == "kinetic energy"
+    np.testing.assert_array_equal(pushed_line.get_ydata(), kinetic.get_ydata())
 
 
 def test_triads_mark_events_between_the_triads():

@@ -31,6 +31,7 @@ __all__ = [
     "angular_momentum",
     "angular_momentum_global",
     "angular_momentum_norm",
+    "has_potential",
     "kinetic_energy",
     "orientation_error",
     "potential_energy",
@@ -71,13 +72,21 @@ def kinetic_energy(state: State, inertia: AbstractInertia | RigidBody) -> Float[
     return 0.5 * jnp.sum(omega * L, axis=-1)
 
 
+def has_potential(torque: AbstractTorque) -> bool:
+    """Whether ``potential_energy`` knows ``torque``'s potential: no torque, damping, a law
+    with a ``potential(state)`` method (``Gravity``, or a user's own), or a sum of these."""
+    if isinstance(torque, TorqueSum):
+        return all(has_potential(law) for law in torque.torques)
+    return isinstance(torque, _NO_POTENTIAL) or callable(getattr(torque, "potential", None))
+
+
 def _potential(torque: AbstractTorque, state: State) -> Array:
     if isinstance(torque, TorqueSum):
         parts = (_potential(law, state) for law in torque.torques)
         return sum(parts, jnp.zeros((), state.omega.dtype))
     if isinstance(torque, _NO_POTENTIAL):
         return jnp.zeros((), state.omega.dtype)
-    if hasattr(torque, "potential"):  # a conservative law (Gravity)
+    if callable(getattr(torque, "potential", None)):  # a conservative law (Gravity)
         return torque.potential(state)
     raise ValueError(
         f"total_energy: the torque law {type(torque).__name__} has no potential energy (its "
@@ -89,8 +98,9 @@ def _potential(torque: AbstractTorque, state: State) -> Array:
 def potential_energy(state: State, body: RigidBody) -> Float[Array, "*batch"]:
     """The potential energy ``V(q)`` of ``body``'s torque law (J).
 
-    ``Gravity``: ``V = −m g · (R r)`` (``Gravity.potential``); sums add their parts; no torque
-    and the damping laws store none (``V = 0``).
+    ``Gravity``: ``V = −m g · (R r)`` (``Gravity.potential``); a user's law with a
+    ``potential(state)`` method: that; sums add their parts; no torque and the damping laws
+    store none (``V = 0``).
 
     Raises:
         ValueError: for a law without a potential (``BodyTorque``, ``GlobalTorque``,

@@ -52,7 +52,8 @@ def invariants(
 
     With a ``RigidBody`` the energy is the total one, kinetic plus the torque law's potential
     (``spinax.analysis.total_energy``: conserved under ``Gravity`` as well as torque-free);
-    with an inertia model alone, the kinetic energy. The drift is ``|E(t) − E(0)| / (K(0) +
+    with an inertia model alone, or a law without a potential (``analysis.has_potential``),
+    the kinetic energy (labelled so). The drift is ``|E(t) − E(0)| / (K(0) +
     |V(0)|)`` (``K`` kinetic, ``V`` potential: a positive scale even where ``E(0) = 0``) and
     ``||L(t)| − |L(0)|| / |L(0)|``; for a batch the worst body at each time. Both are conserved
     by torque-free motion, so this is the integrator's error there (|L| is not conserved under
@@ -67,7 +68,7 @@ def invariants(
     """
     ax = axes(ax)
     kinetic = np.asarray(analysis.kinetic_energy(states, inertia))
-    if isinstance(inertia, RigidBody):
+    if isinstance(inertia, RigidBody) and analysis.has_potential(inertia.torque):
         potential = np.asarray(analysis.potential_energy(states, inertia))
         energy, name = kinetic + potential, "energy"
         scale = np.abs(kinetic[:1]) + np.abs(potential[:1])
