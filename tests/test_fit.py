@@ -173,6 +173,7 @@ def test_batch_recovers_every_body(principal_batch):
     result, moments, _wall = principal_batch
     text = repr(result)
     n = N_BATCH + 2 + N_TRIALS + 1
+    assert result.loss_history.shape == (0, n)  # no optimiser steps, n bodies
     assert text.startswith(f"FitResult of {n} bodies\nbody 0: loss ")
     assert "body 2: loss" in text and "body 3:" not in text
     assert f"... {n - 3} more bodies" in text and "only the ratios" in text  # body 1

@@ -262,8 +262,7 @@ def fit(
     free, fixed = eqx.partition(model, model.free())
     if not jax.tree.leaves(free):
         raise ValueError("fit: the model has no free parameters (every fit_* flag is False)")
-    dtype = data.q.dtype
-    data = bodies_leading(data)  # the fit maps over bodies
+    per_body = bodies_leading(data)  # what the fit maps over: one body's (T, ...) each
     reference_trace = jnp.trace(model.inertia.tensor(), axis1=-2, axis2=-1)
 
     history = []
@@ -272,7 +271,7 @@ def fit(
     bar = _progress_bar(steps, progress)
     for _ in range(steps):
         free, opt_state, values = _optimiser_step(
-            free, fixed, opt_state, data, loss, simulation, optimizer, batched
+            free, fixed, opt_state, per_body, loss, simulation, optimizer, batched
         )
         history.append(values)
         if bar is not None:
@@ -281,16 +280,16 @@ def fit(
     if bar is not None:
         bar.close()
     shape = (0, *data.batch_shape)
-    loss_history = jnp.stack(history) if history else jnp.zeros(shape, dtype)
+    loss_history = jnp.stack(history) if history else jnp.zeros(shape, data.q.dtype)
 
     if polish and stages < 1:
         raise ValueError(f"fit: stages must be >= 1; got {stages}")
     if xtol is None:
-        xtol = 1e-12 if dtype == jnp.float64 else 1e-5
-    threshold = default_threshold(dtype)
+        xtol = 1e-12 if data.q.dtype == jnp.float64 else 1e-5
+    threshold = default_threshold(data.q.dtype)
     config = (stages if polish else 0, polish_steps, xtol, noise, threshold, threshold)
     free, initial, final, polish_count, converged, report = _finish(
-        free, fixed, data, loss, simulation.forward(), reference_trace, config, batched
+        free, fixed, per_body, loss, simulation.forward(), reference_trace, config, batched
     )
     single = jax.tree.map(lambda x: x[0], model) if batched else model
     identifiability = Identifiability(
