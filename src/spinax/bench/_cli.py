@@ -7,7 +7,9 @@ from pathlib import Path
 BENCHMARKS = ("work-precision", "stability", "throughput", "exact-path")
 
 # What ``--help`` lists: what each benchmark measures, and how long a full run takes on the
-# 2-core AMD EPYC (Zen 3, AVX2) the documented figures come from (docs/benchmarks.md).
+# 2-core AMD EPYC (Zen 3, AVX2) the documented figures come from (docs/benchmarks.md):
+# work-precision 6 min 51 s and throughput 3 min 43 s there, idle; stability 7 min 45 s and
+# exact-path 3 min 26 s while other jobs kept it busy (load average 10).
 ABOUT = {
     "work-precision": (
         "final orientation and ω error against wall time and torque evaluations per body, "
@@ -17,7 +19,7 @@ ABOUT = {
     "stability": (
         "largest stable step against stiffness, energy and |q| drift over 100,000 steps, "
         "Euler angles at gimbal lock against quaternions",
-        "MEASURE",
+        "under 8 min",
     ),
     "throughput": (
         "particle-steps per second of every fixed-step solver against plain diffrax RK4, "
@@ -27,7 +29,7 @@ ABOUT = {
     "exact-path": (
         "integrate's closed form against Renormalise(Tsit5) for 10,000 torque-free bodies, "
         "and one batched state against vmap over diffeqsolve",
-        "MEASURE",
+        "under 4 min",
     ),
     "rotation": (
         "spinax.Rotation against scipy's Rotation on the JAX backend, operation by operation",
