@@ -12,9 +12,11 @@ import os
 from pathlib import Path
 
 ENV_OFF = "SPINAX_NO_CACHE"
-# Keep programs that took at least this long to compile (jax's default is 1 s, which skips
-# most of spinax's many small programs; reading an entry back costs milliseconds).
-MIN_COMPILE_SECONDS = 0.1
+# Keep every program, however quick its compilation: jax's default (1 s) skips most of the
+# command's, and a threshold in seconds keeps a different set on a busy machine. The demo's
+# cache is 43 entries, 0.6 MB, each read back in milliseconds. Programs with host callbacks
+# (equinox's runtime errors, so every diffrax solve) are never kept: jax does not store them.
+MIN_COMPILE_SECONDS = 0.0
 
 
 def cache_dir() -> Path:
