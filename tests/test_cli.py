@@ -332,8 +332,7 @@ def test_help_answers_without_importing_jax():
 _CACHE_PROBE = """
 import sys, jax, jax.numpy as jnp
 from spinax.cli import main
-assert main(sys.argv[1:]) == 0  # the command's own set-up turns the cache on (or not)
-jax.config.update("jax_persistent_cache_min_compile_time_secs", 0)  # keep even a tiny program
+assert main(sys.argv[1:]) == 0  # the command's own set-up turns the cache on
 print(float(jax.jit(lambda x: jnp.sin(x) @ x)(jnp.ones(3))))
 """
 
