@@ -26,7 +26,7 @@ Conventions: q = q^GB scalar first (q0, q1, q2, q3), Hamilton product; ω is the
 Run 'spinax COMMAND --help' for a command's options.
 
 Compiled programs are kept in JAX's persistent cache ($XDG_CACHE_HOME/spinax/jax, default
-~/.cache/spinax/jax), so a second run starts faster; 'spinax --no-cache COMMAND' or
+~/.cache/spinax/jax), so a later run compiles less; 'spinax --no-cache COMMAND' or
 SPINAX_NO_CACHE=1 turns it off (bench never uses it: it measures compilation).
 """
 
