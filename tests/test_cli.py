@@ -362,8 +362,9 @@ def test_no_cache_option_and_environment_turn_the_cache_off(monkeypatch, tmp_pat
     monkeypatch.setattr(_cache, "enable", lambda no_cache=False: calls.append(no_cache))
     assert main(["--no-cache", "simulate", "--list"]) == 0
     assert main(["simulate", "--list"]) == 0
+    assert main(["simulate", "--list", "--no-cache"]) == 0  # after the command too
     assert main(["--no-cache", "fit", "--help"]) == 0  # answered before anything compiles
-    assert calls == [True, False]
+    assert calls == [True, False, True]
     monkeypatch.undo()
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     monkeypatch.setenv("SPINAX_NO_CACHE", "1")

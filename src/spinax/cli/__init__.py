@@ -90,6 +90,13 @@ def _parser() -> argparse.ArgumentParser:
         "--force", action="store_true", help="run even past the work and output-size limits"
     )
     simulate.add_argument("--quiet", action="store_true", help="no work estimate or progress")
+    for command in (demo, simulate):  # also after the command; SUPPRESS keeps the top level's
+        command.add_argument(
+            "--no-cache",
+            action="store_true",
+            default=argparse.SUPPRESS,
+            help="do not use the persistent compilation cache",
+        )
     simulate.add_argument("--list", action="store_true", help="list the built-in scenes")
     simulate.add_argument(
         "--example", action="store_true", help="print an annotated example scene file (TOML)"
