@@ -4,7 +4,69 @@ import argparse
 import time
 from pathlib import Path
 
-BENCHMARKS = ("work-precision", "stability", "throughput", "exact-path", "rotation")
+BENCHMARKS = ("work-precision", "stability", "throughput", "exact-path", "rotation", "gradients")
+
+# What ``--help`` lists: what each benchmark measures, and how long a full run takes on the
+# 2-core AMD EPYC (Zen 3, AVX2) the documented figures come from (docs/benchmarks.md):
+# work-precision 6 min 51 s and throughput 3 min 43 s there, idle; stability 7 min 45 s and
+# exact-path 3 min 26 s while other jobs kept it busy (load average 10).
+ABOUT = {
+    "work-precision": (
+        "final orientation and ω error against wall time and torque evaluations per body, "
+        "every solver over a range of steps or tolerances, every scene",
+        "about 7 min",
+    ),
+    "stability": (
+        "largest stable step against stiffness, energy and |q| drift over 100,000 steps, "
+        "Euler angles at gimbal lock against quaternions",
+        "under 8 min",
+    ),
+    "throughput": (
+        "particle-steps per second of every fixed-step solver against plain diffrax RK4, "
+        "numba, numpy, jax-md and scipy",
+        "about 4 min",
+    ),
+    "exact-path": (
+        "integrate's closed form against Renormalise(Tsit5) for 10,000 torque-free bodies, "
+        "and one batched state against vmap over diffeqsolve",
+        "under 4 min",
+    ),
+    "rotation": (
+        "spinax.Rotation and Slerp against scipy's own on JAX (SCIPY_ARRAY_API=1): 21 "
+        "operations on 10^6 rotations, jit, in one process",
+        "about 2 min",
+    ),
+    "gradients": (
+        "the gradient battery (every public path under grad, jit(grad), vmap(grad), jacfwd, "
+        "jvp against central differences of an independent reference) and what each diffrax "
+        "adjoint costs",
+        "MEASURE",
+    ),
+}
+
+_EPILOG = (
+    "benchmarks (the time of a full run on a 2-core AMD EPYC; --quick: tiny sizes, a smoke "
+    "run):\n"
+    + "\n".join(
+        f"  {name:15s} {what}" + (f" ({how_long})" if how_long else "")
+        for name, (what, how_long) in ABOUT.items()
+    )
+    + "\n\nEach writes Markdown tables (and PNG charts with matplotlib) into --out; timings "
+    "exclude compilation unless a table says otherwise."
+)
+
+
+class _Wrapped(argparse.RawDescriptionHelpFormatter):
+    """Keeps the epilog's lines, wrapping each long one under its text column."""
+
+    def _fill_text(self, text, width, indent):
+        import textwrap
+
+        lines = []
+        for line in text.splitlines():
+            hang = " " * (18 if line.startswith("  ") and not line.startswith("   ") else 0)
+            lines += textwrap.wrap(line, width, subsequent_indent=hang) or [""]
+        return "\n".join(indent + line for line in lines)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -12,8 +74,13 @@ def main(argv: list[str] | None = None) -> int:
 
     Returns the exit status (0 on success), so ``spinax bench`` can pass it on.
     """
-    parser = argparse.ArgumentParser(prog="spinax bench", description=__doc__)
-    parser.add_argument("benchmark", choices=BENCHMARKS)
+    parser = argparse.ArgumentParser(
+        prog="spinax bench",
+        description="Speed and accuracy benchmarks of spinax (also python -m spinax.bench).",
+        epilog=_EPILOG,
+        formatter_class=_Wrapped,
+    )
+    parser.add_argument("benchmark", choices=BENCHMARKS, metavar="BENCHMARK", help="see below")
     parser.add_argument("--out", type=Path, required=True, help="folder for tables and charts")
     parser.add_argument("--quick", action="store_true", help="tiny sizes (a smoke run)")
     options = parser.parse_args(argv)
@@ -32,6 +99,8 @@ def main(argv: list[str] | None = None) -> int:
         from ._exact_path import run
     elif options.benchmark == "rotation":
         from ._rotation import run
+    elif options.benchmark == "gradients":
+        from ._gradients import run
     else:
         from ._stability import run
     start = time.perf_counter()

@@ -117,21 +117,43 @@ def _charts(out: Path, body, ts, exact, runs) -> list[Path]:
     paths = [out / "omega.png"]
     figure.savefig(paths[-1], dpi=110)
 
-    figure = Figure(figsize=(11, 3.2), layout="constrained")
+    figure = Figure(figsize=(11, 3.4), layout="constrained")
     picks = np.linspace(0, np.searchsorted(ts, 12.0), 6).astype(int)
+    flips = _flip_times(ts, np.asarray(exact.omega))
     ax = figure.add_subplot()
-    plot.triads(np.asarray(exact.q[picks, FLIPPER]), times=ts[picks], ax=ax)
-    ax.set_title("body axes x (red), y (green), z (blue) of the flipping body")
+    plot.triads(
+        np.asarray(exact.q[picks, FLIPPER]),
+        times=ts[picks],
+        ax=ax,
+        events={float(t): "flip" for t in flips if ts[picks[0]] <= t <= ts[picks[-1]]},
+    )
+    ax.set_title(
+        "body axes x (red), y (green), z (blue) of the flipping body; at the flip (dashed) "
+        "ω_y changes sign and the y axis turns over"
+    )
     paths.append(out / "triads.png")
     figure.savefig(paths[-1], dpi=110)
 
     figure = Figure(figsize=(5, 5), layout="constrained")
     ax = figure.add_subplot(projection="3d")
-    plot.polhode(exact, body, ax=ax)
+    plot.polhode(exact, body, ax=ax, labels=[f"body {k}: {x}" for k, x in enumerate(LABELS)])
     ax.set_title(r"polhodes: $L^B/|L|$ on the body-frame sphere")
     paths.append(out / "polhode.png")
     figure.savefig(paths[-1], dpi=110)
     return paths
+
+
+def _compilation_note() -> str:
+    """What the first seconds are: JAX compiling, and whether the programs are cached."""
+    import jax
+
+    folder = jax.config.values.get("jax_compilation_cache_dir")
+    kept = (
+        f"programs that can be kept are cached in {folder}, so a later run compiles less"
+        if folder
+        else "the compilation cache is off"
+    )
+    return f"  JAX compiles each computation on its first call (seconds each); {kept}"
 
 
 def run_demo(out: str) -> int:
@@ -147,6 +169,7 @@ def run_demo(out: str) -> int:
     print(f"spinax demo: {len(OMEGA0)} bodies, moments {MOMENTS} kg m², t = 0 .. {T_END:g} s")
     for k, (label, w) in enumerate(zip(LABELS, OMEGA0, strict=True)):
         print(f"  body {k}: ω0 = {w} rad/s, {label}")
+    print(_compilation_note())
     body, ts, exact, runs, rows = _runs()
     flips = _flip_times(ts, np.asarray(exact.omega))
     print(f"  body {FLIPPER} flips at t ≈ " + ", ".join(f"{t:.2f}" for t in flips) + " s (exact)")
