@@ -195,4 +195,4 @@ def test_help_lists_every_benchmark_with_what_it_measures(capsys):
         assert line.split(name, 1)[1].split()[0] == what.split()[0]
         assert how_long == "" or name in BENCHMARKS
     words = " ".join(listed.split())
-    assert "rotation" in listed and "scipy's Rotation on the JAX backend" in words
+    assert "scipy's own on JAX" in words and "gradient battery" in words
