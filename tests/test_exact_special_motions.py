@@ -335,3 +335,37 @@ def test_long_times_against_the_input_rounding_floor():
         exact, moved = _top_reference(I1, I3, w0, t), _top_reference(I1, I3, w0, t, ulps=1)
         floor = 2 * _orientation_error(moved, exact)
         assert 2 * _orientation_error(q[k], exact) <= max(1e-12, 10 * floor), (t, floor)
+
+
+# --- the separatrix through integrate's exact path ---
+
+# The issue's separatrix body (2E I2 = |L|²: I1 I21 ω1² = I3 I32 ω3²), on it as float64 rounds
+# (1 − k² = 2.8e-16, not 0) and 1e-12 to either side in ω3.
+SEPARATRIX_W0 = np.array([[1.2, 0.4, 1.2 / np.sqrt(3) + eps] for eps in (0.0, 1e-12, -1e-12)])
+SEPARATRIX_WEIGHTS = np.random.default_rng(22).normal(size=7)
+
+
+@jax.jit
+def _separatrix_gradient(moments, w0):
+    """∇ of weights · (q, ω)(3), summed over the bodies, by jax.grad through spinax.integrate
+    with no solver (the closed form): per body, since the bodies are independent."""
+
+    def loss(moments, w0):
+        body = spinax.RigidBody(spinax.PrincipalMoments(moments, physical=False))
+        state0 = spinax.State(jnp.broadcast_to(jnp.asarray(Q0), (len(w0), 4)), w0)
+        ys = spinax.integrate(body, state0, 0.0, 3.0).ys
+        return jnp.sum(jnp.concatenate([ys.q[-1], ys.omega[-1]], axis=-1) @ SEPARATRIX_WEIGHTS)
+
+    return jax.grad(loss, argnums=(0, 1))(moments, w0)
+
+
+def test_gradient_on_and_next_to_the_separatrix_through_integrate():
+    """The issue: ∂q1/∂I2 of the closed form was wrong on the separatrix (the Landen
+    iteration's derivative in m loses ε/(1 − m) relative: all digits at 1 − m = 2.8e-16, 3e-5
+    at 1e-12 off); now each gradient is within 1e-7 of DOP853's central differences."""
+    moments = np.broadcast_to([1.0, 2.0, 3.0], (3, 3))
+    fd = _reference_jacobian([(m, w, 3.0) for m, w in zip(moments, SEPARATRIX_W0, strict=True)])
+    expected = np.einsum("k,nkj->nj", SEPARATRIX_WEIGHTS, fd[-1])
+    g_moments, g_w0 = _separatrix_gradient(jnp.asarray(moments), jnp.asarray(SEPARATRIX_W0))
+    got = np.concatenate([np.asarray(g_moments), np.asarray(g_w0)], axis=-1)
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-7 * np.abs(expected).max())

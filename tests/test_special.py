@@ -239,3 +239,50 @@ def test_carlson_with_few_duplications_for_close_arguments(rng):
     rf, rj = rf_and_rj(x, y, z, p, steps=2)
     np.testing.assert_allclose(rf, sp.elliprf(x, y, z), rtol=1e-15, atol=0)
     np.testing.assert_allclose(rj, sp.elliprj(x, y, z, p), rtol=1e-15, atol=0)
+
+
+def _jacobi_stack(u, m):
+    sn, cn, dn, am = special.ellipj(u, m)
+    return jnp.stack([sn, cn, dn, am])
+
+
+def test_ellipj_derivative_rule_against_mpmath():
+    """The analytic derivatives of (sn, cn, dn, am) in u and m, forward and reverse mode, against
+    mpmath's numerical derivatives (dps 30) at ordinary points, past a half period (am > π/2),
+    and at the edges u = 0, m = 0, m = 1 − 1e-12 and m = 1 (the free body's separatrix)."""
+    u = np.array([0.7, -2.5, 12.0, 1.3, 0.0, 2.0, 2.0, -1.5, 4.0])
+    m = np.array([0.3, 0.8, 0.6, 0.0, 0.5, 1 - 1e-12, 1.0, 1.0, 1e-300])
+    expected = []
+    with mpmath.workdps(30):
+        for ui, mi in zip(u, m, strict=True):
+            mi = mpmath.mpf(mi)
+
+            def f(name, x, y):
+                return mpmath.ellipfun(name, x, m=y)
+
+            sn, cn = f("sn", ui, mi), f("cn", ui, mi)
+            # mpmath differentiates numerically about m (complex beyond m = 1: take the real part)
+            d = [
+                [complex(mpmath.diff(lambda x, n=n, y=mi: f(n, x, y), ui)).real for n in "scd"],
+                [complex(mpmath.diff(lambda y, n=n, x=ui: f(n, x, y), mi)).real for n in "scd"],
+            ]
+            dn_du = complex(f("dn", ui, mi)).real  # d am/du = dn
+            d_sn_dm, d_cn_dm = d[1][0], d[1][1]
+            am_dm = float(cn) * d_sn_dm - float(sn) * d_cn_dm  # am = atan2(sn, cn)
+            expected.append([[*d[0], dn_du], [*d[1], am_dm]])
+    expected = np.array(expected)  # (point, u | m, function)
+    forward = jax.jit(jax.vmap(jax.jacfwd(_jacobi_stack, argnums=(0, 1))))(u, m)
+    reverse = jax.jit(jax.vmap(jax.jacrev(_jacobi_stack, argnums=(0, 1))))(u, m)
+    for jac in (forward, reverse):
+        got = np.stack([np.asarray(jac[0]), np.asarray(jac[1])], axis=1)
+        np.testing.assert_allclose(got, expected, rtol=1e-10, atol=1e-12)
+
+
+def test_ellipk_derivative_against_mpmath():
+    m = np.array([0.0, 0.3, 0.9, 1 - 1e-12])
+    with mpmath.workdps(30):
+        expected = [float(mpmath.diff(mpmath.ellipk, mpmath.mpf(x))) for x in m]
+    got = jax.jit(jax.vmap(jax.grad(special.ellipk)))(m)
+    np.testing.assert_allclose(got, expected, rtol=1e-12)
+    _, tangent = jax.jit(lambda x: jax.jvp(special.ellipk, (x,), (jnp.ones_like(x),)))(m)
+    np.testing.assert_allclose(tangent, expected, rtol=1e-12)

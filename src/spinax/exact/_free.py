@@ -77,8 +77,9 @@ relative gap, while |λt| <= SERIES_ARC (t <= 4e4 for moments 1e-12 apart and |�
 Accuracy wherever ω lies: the Jacobi functions are evaluated at ``u = p K + r`` with |r| <= K/2
 (``jacobi_shifted``), and the initial point from the components of m rather than from φ0, so
 that cn and dn keep their relative digits next to the intermediate axis (where k² → 1 and the
-closed form would otherwise lose all of them, e.g. 1.3 rad at 1e-16 off the axis). On the
-separatrix (mc = 0) the hyperbolic forms carry their first-order dependence on mc, so the
+closed form would otherwise lose all of them, e.g. 1.3 rad at 1e-16 off the axis). On and
+next to the separatrix (mc = 0, or a rounding error such as 2.8e-16) the Jacobi functions'
+derivatives in k² are analytic (``spinax.special._jacobi``), finite at mc = 0, so the
 derivatives across it are right.
 """
 

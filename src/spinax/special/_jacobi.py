@@ -3,11 +3,14 @@
 Parameter convention of scipy and DLMF: ``m = k²`` (not the modulus k, not ``1 − m``).
 """
 
+from typing import NamedTuple
+
 import jax
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
 from ._args import float_arrays
+from ._carlson import rf_and_rj
 
 # The AGM of (1, √(1 − m)) converges quadratically once started; 14 steps bring c_N/a_N below
 # float64 round-off for every 1 − m >= 1e-300 (8 steps suffice for 1 − m >= 1e-12). A fixed
@@ -38,7 +41,9 @@ def _agm(m: Float[Array, "*batch"], mc: Float[Array, "*batch"]) -> tuple[Array, 
 def ellipk(m: Float[ArrayLike, "*batch"]) -> Float[Array, "*batch"]:
     """Complete elliptic integral of the first kind ``K(m) = ∫₀^{π/2} dθ/√(1 − m sin²θ)``.
 
-    ``K(m) = π / (2 AGM(1, √(1 − m)))`` (DLMF 19.8.5), for ``m < 1``; ``K(1) = ∞``.
+    ``K(m) = π / (2 AGM(1, √(1 − m)))`` (DLMF 19.8.5), for ``m < 1``; ``K(1) = ∞``. Its
+    derivative is ``dK/dm = R_D(0, 1, 1 − m)/6`` (``∂F/∂m`` of ``_am_by_m`` at φ = π/2), not
+    the AGM's.
 
     Args:
         m: parameter ``m = k² <= 1``, any shape.
@@ -46,11 +51,53 @@ def ellipk(m: Float[ArrayLike, "*batch"]) -> Float[Array, "*batch"]:
     Returns:
         ``K(m)``, same shape.
     """
-    (m,) = float_arrays(m)
+    return _ellipk(*float_arrays(m))
+
+
+@jax.custom_jvp
+def _ellipk(m: Float[Array, "*batch"]) -> Float[Array, "*batch"]:
     below = m < 1
     m_safe = jnp.where(below, m, 0)
     a_n = _agm(m_safe, 1 - m_safe)[0][-1]
     return jnp.where(below, jnp.pi / (2 * a_n), jnp.where(m == 1, jnp.inf, jnp.nan))
+
+
+@_ellipk.defjvp
+def _ellipk_jvp(primals, tangents):
+    (m,), (dm,) = primals, tangents
+    k = _ellipk(m)
+    mc = 1 - m
+    below = mc > 0
+    slope = _rd(jnp.zeros_like(m), jnp.ones_like(m), jnp.where(below, mc, 1)) / 6
+    return k, jnp.where(below, slope, jnp.where(m == 1, jnp.inf, jnp.nan)) * dm
+
+
+def _rd(x: Float[Array, "*batch"], y: Float[Array, "*batch"], z: Float[Array, "*batch"]):
+    """Carlson's ``R_D(x, y, z) = R_J(x, y, z, z)``."""
+    return rf_and_rj(x, y, z, z)[1]
+
+
+def _am_by_m(sn, cn, dn, am, m, mc):
+    """``∂am(u|m)/∂m`` at fixed u, from the functions' values: ``−dn ∂F(φ|m)/∂m`` at φ = am u,
+    with ``∂F/∂m = ∫₀^φ sin²θ/(2Δ³) dθ = (1/6) sin³φ R_D(cos²φ, 1, Δ²)`` for ``|φ| <= π/2``
+    (differentiate ``F = sin φ R_F(cos²φ, Δ², 1)`` in its second argument, DLMF 19.25.5 and
+    19.18.1; ``Δ² = 1 − m sin²φ``), continued by ``+ 2j dK/dm = 2j R_D(0, 1, 1 − m)/6`` for
+    ``φ = φ' + jπ`` (DLMF 19.2.10). No cancellation at m → 0 or m → 1 (the Legendre form
+    ``(E − (1 − m) F)/(2m(1 − m))`` cancels at both), finite on the separatrix m = 1.
+    """
+    j = jnp.round(am / jnp.pi)
+    sign = jnp.where(j % 2 == 0, 1.0, -1.0).astype(sn.dtype)
+    dn_sq = dn * dn
+    defined = dn_sq > 0  # dn underflows for m = 1 and |u| > 354: no derivative there
+    ones = jnp.ones_like(sn)
+    periodic = j != 0
+    rd = _rd(
+        jnp.stack([cn * cn, jnp.zeros_like(cn)]),
+        jnp.stack([ones, ones]),
+        jnp.stack([jnp.where(defined, dn_sq, 1), jnp.where(periodic & (mc > 0), mc, 1)]),
+    )
+    slope = sign * sn * sn * sn * rd[0] + 2 * jnp.where(periodic, j * rd[1], 0)
+    return jnp.where(defined, -dn * slope / 6, 0)
 
 
 def _sech(u: Float[Array, "*batch"]) -> Float[Array, "*batch"]:
@@ -84,50 +131,62 @@ def ellipj(
     return jacobi_with(landen(m, 1 - m), u)
 
 
-def landen(m: Float[Array, "*batch"], mc: Float[Array, "*batch"]):
-    """The AGM data of parameter m for ``jacobi_with``: computed once, used for many u.
+class Landen(NamedTuple):
+    """The AGM data of parameter m (``landen``): m, ``mc = 1 − m`` and the AGM sequence of a
+    valid stand-in (``(a_i, c_i)`` of ``_agm``, no derivative: ``jacobi_with`` has its own)."""
 
-    Takes ``mc = 1 − m`` too: callers that know it more accurately than ``1 − m`` (near the
-    separatrix of a free rigid body, ``mc ≪ 1``) keep its digits.
-    """
+    m: Array
+    mc: Array
+    a: Array
+    c: Array
+
+
+def _stand_in(m: Float[Array, "*batch"], mc: Float[Array, "*batch"]):
+    """``(at_one, valid, m, mc)`` with (m, mc) replaced by (½, ½) at m = 1 and outside [0, 1]."""
     at_one = mc == 0
     valid = (m >= 0) & (mc >= 0)
     bad = at_one | ~valid
-    m_agm = jnp.where(bad, 0.5, m)
-    mc_agm = jnp.where(bad, 0.5, mc)
-    return at_one, valid, mc, m_agm, mc_agm, _agm(m_agm, mc_agm)
+    return at_one, valid, jnp.where(bad, 0.5, m), jnp.where(bad, 0.5, mc)
 
 
-def _near_one(u: Float[Array, "*batch"], mc: Float[Array, "*batch"]):
-    """``(sn, cn, dn, am)(u | 1 − mc)`` to first order in mc (DLMF 22.10.6–22.10.9, 22.16.iii)::
+def landen(m: Float[Array, "*batch"], mc: Float[Array, "*batch"]) -> Landen:
+    """The AGM data of parameter m for ``jacobi_with``: computed once, used for many u.
 
-        sn = tanh u + (mc/4)(tanh u − u sech² u)
-        cn = sech u − (mc/4)(sinh u − u sech u) tanh u
-        dn = sech u + (mc/4)(sinh u + u sech u) tanh u
-        am = gd u + (mc/4)(sinh u − u sech u)
-
-    Used at mc = 0 exactly, where it equals the m = 1 values and carries their derivative with
-    respect to mc (which the m = 1 formulas alone would drop). The first-order terms grow like
-    e^u, as the true sensitivity does; |u| is capped at 350 inside them so that mc · term
-    stays finite (0) in value.
+    Takes ``mc = 1 − m`` too: callers that know it more accurately than ``1 − m`` (near the
+    separatrix of a free rigid body, ``mc ≪ 1``) keep its digits. The AGM is not
+    differentiated (``jacobi_with``'s derivatives are analytic).
     """
+    _, _, m_agm, mc_agm = _stand_in(m, mc)
+    sg = jax.lax.stop_gradient
+    return Landen(m, mc, *_agm(sg(m_agm), sg(mc_agm)))
+
+
+def _at_one(u: Float[Array, "*batch"]):
+    """``(sn, cn, dn, am)(u | 1) = (tanh u, sech u, sech u, gd u)`` (DLMF 22.5(ii))."""
     sech = _sech(u)
-    tanh = jnp.tanh(u)
-    capped = jnp.clip(u, -350, 350)
-    sinh = jnp.sinh(capped)
-    u_sech = capped * _sech(capped)
-    quarter = mc / 4
-    return (
-        tanh + quarter * (tanh - u_sech * _sech(capped)),
-        sech - quarter * (sinh - u_sech) * tanh,
-        sech + quarter * (sinh + u_sech) * tanh,
-        2 * jnp.arctan(jnp.tanh(u / 2)) + quarter * (sinh - u_sech),
-    )
+    return jnp.tanh(u), sech, sech, 2 * jnp.arctan(jnp.tanh(u / 2))
 
 
-def jacobi_with(landen_data, u: Float[Array, "*batch"]) -> tuple[Array, Array, Array, Array]:
-    """``(sn, cn, dn, am)(u | m)`` from ``landen(m, mc)``; u broadcasts with m."""
-    at_one, valid, mc, m_agm, mc_agm, (a, c) = landen_data
+def jacobi_with(
+    landen_data: Landen, u: Float[Array, "*batch"]
+) -> tuple[Array, Array, Array, Array]:
+    """``(sn, cn, dn, am)(u | m)`` from ``landen(m, mc)``; u broadcasts with m.
+
+    Derivatives (``jax.custom_jvp``) are analytic rather than those of the Landen and AGM
+    iterations, whose derivatives in m lose ``ε/(1 − m)`` relative (all digits on a free
+    body's separatrix, where 1 − m is a rounding error) and whose transposition dominated the
+    reverse pass's program: ``∂am/∂u = dn``, ``∂am/∂m`` from ``_am_by_m``, and
+    ``sn' = cn am'``, ``cn' = −sn am'``, ``dn' = −(sn² dm + 2m sn cn dam)/(2 dn)`` (from
+    ``dn² = 1 − m sn²``; DLMF 22.13.1–3 for u). The tangent of m is that of m where m < ½ and
+    minus that of mc elsewhere (the one given accurately; ``1 − m = mc`` is the caller's promise).
+    """
+    u, m, mc = jnp.broadcast_arrays(u, landen_data.m, landen_data.mc)
+    return _jacobi(u, m, mc, landen_data.a, landen_data.c)
+
+
+@jax.custom_jvp
+def _jacobi(u, m, mc, a, c):
+    at_one, valid, m_agm, mc_agm = _stand_in(m, mc)
 
     def step(phi, ac):
         a_i, c_i = ac
@@ -137,12 +196,24 @@ def jacobi_with(landen_data, u: Float[Array, "*batch"]) -> tuple[Array, Array, A
     sn, cn = jnp.sin(phi), jnp.cos(phi)
     # 1 − m sn² written as (1 − m) + m cn²: no cancellation where sn² → 1 and m → 1.
     dn = jnp.sqrt(mc_agm + m_agm * cn * cn)
-    near_one = _near_one(u, jnp.where(at_one, mc, 0))
     values = (
         jnp.where(at_one, one, elliptic)
-        for one, elliptic in zip(near_one, (sn, cn, dn, phi), strict=True)
+        for one, elliptic in zip(_at_one(u), (sn, cn, dn, phi), strict=True)
     )
     return tuple(jnp.where(valid, f, jnp.nan) for f in values)
+
+
+@_jacobi.defjvp
+def _jacobi_jvp(primals, tangents):
+    _, m, mc, _, _ = primals
+    du, dm, dmc, _, _ = tangents
+    sn, cn, dn, am = out = _jacobi(*primals)
+    dm = jnp.where(m < 0.5, dm, -dmc)
+    slope = _am_by_m(sn, cn, dn, am, m, mc)
+    d_am = dn * du + slope * dm
+    dn_safe = jnp.where(dn > 0, dn, 1)
+    d_dn = -m * sn * cn * du - (sn * sn + 2 * m * sn * cn * slope) / (2 * dn_safe) * dm
+    return out, (cn * d_am, -sn * d_am, d_dn, d_am)
 
 
 def jacobi_shifted(
