@@ -263,8 +263,14 @@ def test_ellipj_derivative_rule_against_mpmath():
             sn, cn = f("sn", ui, mi), f("cn", ui, mi)
             # mpmath differentiates numerically about m (complex beyond m = 1: take the real part)
             d = [
-                [complex(mpmath.diff(lambda x, n=n, y=mi: f(n, x, y), ui)).real for n in "scd"],
-                [complex(mpmath.diff(lambda y, n=n, x=ui: f(n, x, y), mi)).real for n in "scd"],
+                [
+                    complex(mpmath.diff(lambda x, n=n, y=mi: f(n, x, y), ui)).real
+                    for n in ("sn", "cn", "dn")
+                ],
+                [
+                    complex(mpmath.diff(lambda y, n=n, x=ui: f(n, x, y), mi)).real
+                    for n in ("sn", "cn", "dn")
+                ],
             ]
             dn_du = complex(f("dn", ui, mi)).real  # d am/du = dn
             d_sn_dm, d_cn_dm = d[1][0], d[1][1]
