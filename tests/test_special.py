@@ -292,3 +292,35 @@ def test_ellipk_derivative_against_mpmath():
     np.testing.assert_allclose(got, expected, rtol=1e-12)
     _, tangent = jax.jit(lambda x: jax.jvp(special.ellipk, (x,), (jnp.ones_like(x),)))(m)
     np.testing.assert_allclose(tangent, expected, rtol=1e-12)
+
+
+def test_carlson_derivative_rule_against_mpmath():
+    """R_F's and R_J's partial derivatives (the duplication's forward-mode derivatives, given to
+    reverse mode as elementwise products), forward and reverse mode, against mpmath at ordinary
+    points and with equal arguments (all four; p equal to one or two of x, y, z)."""
+    points = np.array(
+        [[0.3, 1.2, 2.5, 0.7], [1.0, 1.0, 1.0, 1.0], [0.5, 0.5, 2.0, 0.5], [1.0, 2.0, 3.0, 2.0]]
+    )
+    expected = []
+    with mpmath.workdps(30):
+        for point in points:
+            args = [mpmath.mpf(a) for a in point]
+            row = []
+            for fn, arity in ((mpmath.elliprf, 3), (mpmath.elliprj, 4)):
+                orders = [tuple(int(i == k) for i in range(arity)) for k in range(4)]
+                row.append(
+                    [
+                        float(mpmath.diff(fn, args[:arity], n)) if k < arity else 0.0
+                        for k, n in enumerate(orders)
+                    ]
+                )
+            expected.append(row)
+    expected = np.array(expected)  # (point, R_F | R_J, argument)
+
+    def both(x, y, z, p):
+        return jnp.stack(rf_and_rj(x, y, z, p))
+
+    columns = (*points.T,)
+    for jac in (jax.jacfwd, jax.jacrev):
+        got = jax.jit(jax.vmap(jac(both, argnums=(0, 1, 2, 3))))(*columns)
+        np.testing.assert_allclose(np.stack(got, axis=-1), expected, rtol=1e-11, atol=1e-13)

@@ -14,6 +14,8 @@ below about 2e9: e.g. arguments from 1e-5 to 1e3, or the third-kind integrals of
 Real arguments only: ``x, y, z >= 0`` (at most one of them zero) and ``p > 0``.
 """
 
+from functools import partial
+
 import jax
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
@@ -93,6 +95,63 @@ def _series_rj(dx, dy, dz):
 
 
 def rf_and_rj(
+    x: Float[Array, "*batch"],
+    y: Float[Array, "*batch"],
+    z: Float[Array, "*batch"],
+    p: Float[Array, "*batch"] | None = None,
+    steps: int = STEPS,
+) -> tuple[Float[Array, "*batch"], Float[Array, "*batch"] | None]:
+    """``R_F(x, y, z)`` and (when ``p`` is given) ``R_J(x, y, z, p)`` from one duplication run
+    (``_duplication``).
+
+    Differentiated by a ``jax.custom_jvp`` whose partial derivatives are the duplication's own
+    forward-mode derivatives along each argument (one run carrying 3 or 4 tangents): the same
+    derivatives as autodiff through the loop, but a tangent that is elementwise-linear in the
+    arguments' tangents, so reverse mode transposes a product rather than the loop (whose
+    stored iterates and backward loop made much of the closed form's gradient program).
+    """
+    if p is None:
+        x, y, z = jnp.broadcast_arrays(x, y, z)
+        return _rf(steps, x, y, z), None
+    return _rf_rj(steps, *jnp.broadcast_arrays(x, y, z, p))
+
+
+def _partials_jvp(function, steps, primals, tangents):
+    """``(f(primals), Σ_i ∂_i f · t_i)`` with the partials ``∂_i f`` by forward mode (vmapped
+    over the basis of the arguments): elementwise functions of equally shaped arguments."""
+    out = function(steps, *primals)
+    count = len(primals)
+
+    def along(e):
+        basis = tuple(e[i] * jnp.ones_like(a) for i, a in enumerate(primals))
+        return jax.jvp(lambda *a: function(steps, *a), primals, basis)[1]
+
+    partials = jax.vmap(along)(jnp.eye(count, dtype=primals[0].dtype))
+    tangent = jax.tree.map(lambda d: sum(d[i] * tangents[i] for i in range(count)), partials)
+    return out, tangent
+
+
+@partial(jax.custom_jvp, nondiff_argnums=(0,))
+def _rf(steps, x, y, z):
+    return _duplication(x, y, z, None, steps)[0]
+
+
+@partial(jax.custom_jvp, nondiff_argnums=(0,))
+def _rf_rj(steps, x, y, z, p):
+    return _duplication(x, y, z, p, steps)
+
+
+@_rf.defjvp
+def _rf_jvp(steps, primals, tangents):
+    return _partials_jvp(_rf.fun, steps, primals, tangents)
+
+
+@_rf_rj.defjvp
+def _rf_rj_jvp(steps, primals, tangents):
+    return _partials_jvp(_rf_rj.fun, steps, primals, tangents)
+
+
+def _duplication(
     x: Float[Array, "*batch"],
     y: Float[Array, "*batch"],
     z: Float[Array, "*batch"],
