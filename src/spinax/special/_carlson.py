@@ -107,8 +107,9 @@ def rf_and_rj(
     Differentiated by a ``jax.custom_jvp`` whose partial derivatives are the duplication's own
     forward-mode derivatives along each argument (one run carrying 3 or 4 tangents): the same
     derivatives as autodiff through the loop, but a tangent that is elementwise-linear in the
-    arguments' tangents, so reverse mode transposes a product rather than the loop (whose
-    stored iterates and backward loop made much of the closed form's gradient program).
+    arguments' tangents, so reverse mode transposes a product rather than the loop (no stored
+    iterates, no backward loop; the closed form's gradient compiles in about 0.7 of the CPU
+    time it took with autodiff through both loops, issue 22).
     """
     if p is None:
         x, y, z = jnp.broadcast_arrays(x, y, z)

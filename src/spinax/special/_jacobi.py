@@ -174,8 +174,8 @@ def jacobi_with(
 
     Derivatives (``jax.custom_jvp``) are analytic rather than those of the Landen and AGM
     iterations, whose derivatives in m lose ``ε/(1 − m)`` relative (all digits on a free
-    body's separatrix, where 1 − m is a rounding error) and whose transposition dominated the
-    reverse pass's program: ``∂am/∂u = dn``, ``∂am/∂m`` from ``_am_by_m``, and
+    body's separatrix, where 1 − m is a rounding error) and which reverse mode would
+    otherwise transpose: ``∂am/∂u = dn``, ``∂am/∂m`` from ``_am_by_m``, and
     ``sn' = cn am'``, ``cn' = −sn am'``, ``dn' = −(sn² dm + 2m sn cn dam)/(2 dn)`` (from
     ``dn² = 1 − m sn²``; DLMF 22.13.1–3 for u). The tangent of m is that of m where m < ½ and
     minus that of mc elsewhere (the one given accurately; ``1 − m = mc`` is the caller's promise).
