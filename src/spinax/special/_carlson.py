@@ -108,8 +108,7 @@ def rf_and_rj(
     forward-mode derivatives along each argument (one run carrying 3 or 4 tangents): the same
     derivatives as autodiff through the loop, but a tangent that is elementwise-linear in the
     arguments' tangents, so reverse mode transposes a product rather than the loop (no stored
-    iterates, no backward loop; the closed form's gradient compiles in about 0.7 of the CPU
-    time it took with autodiff through both loops, issue 22).
+    iterates, no backward loop).
     """
     if p is None:
         x, y, z = jnp.broadcast_arrays(x, y, z)
