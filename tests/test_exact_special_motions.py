@@ -359,6 +359,7 @@ def _separatrix_gradient(moments, w0):
     return jax.grad(loss, argnums=(0, 1))(moments, w0)
 
 
+@pytest.mark.slow  # 80-120 s of compilation; the gradient battery checks the same points by default
 def test_gradient_on_and_next_to_the_separatrix_through_integrate():
     """The issue: ∂q1/∂I2 of the closed form was wrong on the separatrix (the Landen
     iteration's derivative in m loses ε/(1 − m) relative: all digits at 1 − m = 2.8e-16, 3e-5

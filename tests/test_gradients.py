@@ -9,21 +9,38 @@ import pytest
 
 import spinax
 from spinax.bench._gradient_check import check
-from spinax.bench._gradients import FIXED_STEP_SOLVERS, all_cases
+from spinax.bench._gradients import all_cases
 
-# Reverse mode compiles a program per solver (15-30 s on 2 cores): the default tier takes one
-# solver of each family, the other per-solver rows run with -m slow (docs/gradients.md).
-PER_SOLVER_DEFAULT = {"LieEuler", "DirectEuler", "NoSquish", "Spiral", "Renormalise(RK4)"}
+# Each dynamics row compiles a gradient program of its own: 10-60 s on 2 cores (the closed
+# form's the longest). The default tier runs one row of every kind of path and transformation
+# (the closed form's at every special motion at once); every row runs with -m slow, and
+# docs/gradients.md tabulates them all. The algebra rows are cheap and all run by default.
+DEFAULT_TIER = {
+    ("integrate, exact (PrincipalMoments)", "jit(grad)"),
+    ("integrate, exact (PrincipalMoments)", "jvp"),
+    ("integrate, exact damped (ProportionalDamping)", "jit(grad)"),
+    ("integrate, no solver, with a torque (adaptive default)", "jit(grad)"),
+    ("integrate, Renormalise(Tsit5) adaptive, ForwardMode", "jacfwd"),
+    *(
+        (f"integrate, {name}", "jit(grad)")
+        for name in ("LieEuler", "DirectEuler", "NoSquish", "Spiral", "Renormalise(RK4)")
+    ),
+    ("integrate, NoSquish (every transformation)", "vmap(grad)"),
+    ("integrate, NoSquish, adjoint=ForwardMode()", "jvp"),
+    ("Stepper.step in lax.scan (RKMK4)", "jit(grad)"),
+    ("Stepper kick–drift–kick in lax.scan (NoSquish)", "jvp"),
+    ("fit: Loss(predict(Model(PositiveMoments))), Dopri8, ForwardMode", "jacfwd"),
+}
+_DYNAMICS = ("integrate", "sol.evaluate", "Stepper", "fit")
 
 
-def _tier(case):
-    solver = case.path.removeprefix("integrate, ")
-    slow = solver in FIXED_STEP_SOLVERS and solver not in PER_SOLVER_DEFAULT
+def _tier(case, transform):
+    slow = case.path.startswith(_DYNAMICS) and (case.path, transform) not in DEFAULT_TIER
     return [pytest.mark.slow] if slow else []
 
 
 CHECKS = [
-    pytest.param(case, transform, marks=_tier(case), id=f"{case.path} | {transform}")
+    pytest.param(case, transform, marks=_tier(case, transform), id=f"{case.path} | {transform}")
     for case in all_cases()
     for transform in case.transforms
 ]

@@ -121,7 +121,9 @@ def check(case: Case, transform: str) -> Result:
         grads, F = (jax.jit(grad) if transform == "jit(grad)" else grad)(X, aux, t1)
         errors = _relative(grads[0], g_ref)
         if has_t1:
-            t1_error = abs(float(grads[1]) - gt_ref.sum()) / abs(gt_ref.sum())
+            # Relative to the size of the terms the sum over bodies adds (it may cancel).
+            scale = np.sqrt(np.sum((Ft_ref * w) ** 2))
+            t1_error = abs(float(grads[1]) - gt_ref.sum()) / scale
             errors = np.maximum(errors, t1_error)
     elif transform == "vmap(grad)":
         grad = jax.vmap(jax.grad(loss, argnums=argnums, has_aux=True), in_axes=(0, 0, None))

@@ -134,6 +134,12 @@ FREE_POINTS = (
     Point("spin about axis 2", (1.0, 1.7, 2.4, 0.0, 1.3, 0.0, *_ZERO), TILTED),
     Point("spin about axis 3", (1.0, 1.7, 2.4, 0.0, 0.0, 1.3, *_ZERO), IDENTITY),
     Point("separatrix", (1.0, 2.0, 3.0, 1.2, 0.4, 1.2 * _R3, *_ZERO), IDENTITY),
+    Point(
+        "1e-12 above the separatrix", (1.0, 2.0, 3.0, 1.2, 0.4, 1.2 * _R3 + 1e-12, *_ZERO), TILTED
+    ),
+    Point(
+        "1e-12 below the separatrix", (1.0, 2.0, 3.0, 1.2, 0.4, 1.2 * _R3 - 1e-12, *_ZERO), TILTED
+    ),
     Point("1e-12 off axis 2", (1.0, 1.7, 2.4, 1e-12, 1.3, -1e-12, *_ZERO), TILTED),
     Point("top, equal-moment plane", (1.5, 1.5, 2.5, 0.7, -0.4, 0.0, *_ZERO), TILTED),
     Point("top", (1.5, 1.5, 2.5, 0.7, -0.4, 0.9, *_ZERO), TILTED),

@@ -58,15 +58,15 @@ def symmetric(entries: Float[Array, "*batch 6"]) -> Float[Array, "*batch 3 3"]:
 
 
 def _tensor(kind: Kind, inertia: Array) -> Array:
-    eye = jnp.eye(3, dtype=inertia.dtype)
+    if kind.inertia == "tensor":
+        return symmetric(inertia)
     if kind.inertia == "sphere":
-        return inertia[..., :1, None] * eye
-    if kind.inertia == "top":
+        diagonal = jnp.concatenate([inertia[..., :1]] * 3, axis=-1)
+    elif kind.inertia == "top":
         diagonal = jnp.stack([inertia[..., 0], inertia[..., 0], inertia[..., 1]], axis=-1)
-        return diagonal[..., None, :] * eye
-    if kind.inertia == "moments":
-        return inertia[..., None, :] * eye
-    return symmetric(inertia)
+    else:
+        diagonal = inertia
+    return jnp.einsum("...i,ij->...ij", diagonal, jnp.eye(3, dtype=inertia.dtype))
 
 
 def _rotvec_quaternion(delta: Array) -> Array:
