@@ -18,7 +18,6 @@ from spinax.bench._gradients import all_cases
 DEFAULT_TIER = {
     ("integrate, exact (PrincipalMoments)", "jit(grad)"),
     ("integrate, exact (PrincipalMoments)", "jvp"),
-    ("integrate, exact damped (ProportionalDamping)", "jit(grad)"),
     ("integrate, no solver, with a torque (adaptive default)", "jit(grad)"),
     ("integrate, Renormalise(Tsit5) adaptive, ForwardMode", "jacfwd"),
     *(
