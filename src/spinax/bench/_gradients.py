@@ -57,7 +57,7 @@ from ..solvers import (
     ZhaoVanWachem,
 )
 from ._gradient_check import TRANSFORMS, Case, Point, check
-from ._reference_flow import features
+from ._reference_flow import features, reference_features
 from ._scene_parameters import Kind, physical, spinax_scene
 
 IDENTITY = (1.0, 0.0, 0.0, 0.0)
@@ -68,11 +68,7 @@ _ZERO = (0.0, 0.0, 0.0)
 # ---- the reference, padded to a fixed number of rows so that it compiles once ----
 
 
-@jax.jit
-def _reference_rows(p, t1):
-    from ._reference_flow import reference_features
-
-    return reference_features(p, t1)
+_reference_rows = jax.jit(reference_features)
 
 
 def _padded(n: int) -> int:
@@ -118,9 +114,8 @@ def _at_t1(sol):
 def _order_bound(value_error: float) -> float:
     """A stepping path's gradient is that of its own discrete flow, which lies from the true
     flow's by the order of its discretisation error: up to 100 times the relative value error
-    measured at the same points (the t1 derivative of a fixed-step run is its last step's
-    derivative in h, 30-40 times the value error for the first- and second-order schemes;
-    a wrong derivative rule shows as an O(1) error)."""
+    measured at the same points (the t1 derivative of a fixed-step run is that of its last
+    step in h); a wrong derivative rule shows as an O(1) error."""
     return max(1e-6, 100 * value_error)
 
 
@@ -188,6 +183,9 @@ def _stepping(solver, dt, **options):
     return run
 
 
+_TIGHT = dfx.PIDController(rtol=1e-10, atol=1e-10)
+
+
 def _adaptive(adjoint):
     def run(body, state0, t1):
         sol = integrate(
@@ -196,7 +194,7 @@ def _adaptive(adjoint):
             0.0,
             t1,
             solver=Renormalise(dfx.Tsit5()),
-            stepsize_controller=dfx.PIDController(rtol=1e-10, atol=1e-10),
+            stepsize_controller=_TIGHT,
             adjoint=adjoint,
         )
         return _at_t1(sol)
@@ -215,7 +213,7 @@ def _dense_stepping(body, state0, t1):
         0.0,
         2.0,
         solver=Renormalise(dfx.Tsit5()),
-        stepsize_controller=dfx.PIDController(rtol=1e-10, atol=1e-10),
+        stepsize_controller=_TIGHT,
         saveat=dfx.SaveAt(dense=True),
     )
     state = sol.evaluate(t1)

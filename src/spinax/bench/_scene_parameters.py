@@ -70,8 +70,8 @@ def _tensor(kind: Kind, inertia: Array) -> Array:
 
 
 def _rotvec_quaternion(delta: Array) -> Array:
-    """``Exp(δ)`` written out for the reference (δ ≠ 0 is not needed: it is 1e-5 or more in
-    the differences, and the reference is never differentiated)."""
+    """``Exp(δ)`` written out for the reference, which is never differentiated: a plain
+    ``where`` guards δ = 0."""
     angle = jnp.sqrt(jnp.sum(delta * delta, axis=-1, keepdims=True))
     half = angle / 2
     scale = jnp.where(angle > 0, jnp.sin(half) / jnp.where(angle > 0, angle, 1), 0.5)
