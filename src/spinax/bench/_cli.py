@@ -40,7 +40,7 @@ ABOUT = {
         "the gradient battery (every public path under grad, jit(grad), vmap(grad), jacfwd, "
         "jvp against central differences of an independent reference) and what each diffrax "
         "adjoint costs",
-        "MEASURE",
+        "about 30 min",
     ),
 }
 
