@@ -43,8 +43,25 @@ def _loss(bodies: int, steps: int, solver, adjoint, torque: bool):
     return loss
 
 
+def _measured(fn, moments) -> tuple[float, float, float]:
+    """``(compile s, best of 3 runs in ms, XLA temporaries in MB)`` of ``jax.jit(fn)``."""
+    start = time.perf_counter()
+    compiled = jax.jit(fn).lower(moments).compile()
+    compile_s = time.perf_counter() - start
+    jax.block_until_ready(compiled(moments))
+    best = float("inf")
+    for _ in range(3):
+        start = time.perf_counter()
+        jax.block_until_ready(compiled(moments))
+        best = min(best, time.perf_counter() - start)
+    memory = compiled.memory_analysis()
+    temp = memory.temp_size_in_bytes / 1e6 if memory is not None else float("nan")
+    return compile_s, 1e3 * best, temp
+
+
 def cost_rows(bodies: int = 100, steps: int = 1000) -> list[tuple]:
-    """``(run, adjoint, transformation, compile s, run ms, XLA temporary MB)`` per row."""
+    """``(run, adjoint, transformation, compile s, run ms, XLA temporary MB)`` per row: the
+    value once per run (under the default adjoint), then each adjoint's derivative."""
     moments = jnp.array([1.0, 1.7, 2.4])
     rows = []
     runs = [("closed form (no solver)", None, False)]
@@ -52,22 +69,11 @@ def cost_rows(bodies: int = 100, steps: int = 1000) -> list[tuple]:
     runs += [("Renormalise(Tsit5), PID 1e-8", Renormalise(dfx.Tsit5()), True)]
     for run, solver, torque in runs:
         adjoints = {"—": (None, "grad")} if solver is None else _ADJOINTS
+        value_adjoint = next(iter(adjoints))
+        value = _loss(bodies, steps, solver, adjoints[value_adjoint][0], torque)
+        rows.append((run, value_adjoint, "value", *_measured(value, moments)))
         for name, (adjoint, transform) in adjoints.items():
             loss = _loss(bodies, steps, solver, adjoint, torque)
             derivative = jax.grad(loss) if transform == "grad" else jax.jacfwd(loss)
-            for label, fn in (("value", loss), (transform, derivative)):
-                if label == "value" and name not in ("—", "RecursiveCheckpointAdjoint (default)"):
-                    continue
-                start = time.perf_counter()
-                compiled = jax.jit(fn).lower(moments).compile()
-                compile_s = time.perf_counter() - start
-                jax.block_until_ready(compiled(moments))
-                best = float("inf")
-                for _ in range(3):
-                    start = time.perf_counter()
-                    jax.block_until_ready(compiled(moments))
-                    best = min(best, time.perf_counter() - start)
-                memory = compiled.memory_analysis()
-                temp = memory.temp_size_in_bytes / 1e6 if memory is not None else float("nan")
-                rows.append((run, name, label, compile_s, 1e3 * best, temp))
+            rows.append((run, name, transform, *_measured(derivative, moments)))
     return rows
