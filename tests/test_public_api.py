@@ -27,8 +27,9 @@ PUBLIC_MODULES = [
     "spinax.solvers",
     "spinax.special",
 ]
-# Modules that define their functions themselves, next to imported helpers.
-FLAT_MODULES = ["spinax.analysis", "spinax.matrix", "spinax.quaternion"]
+# Modules whose functions sit next to imported helpers (analysis), or that re-export the
+# algebra's (spinax._algebra): no helper may show.
+FLAT_MODULES = ["spinax.analysis", "spinax.euler", "spinax.matrix", "spinax.quaternion"]
 HELPERS = {"jax", "jnp", "lax", "functools", "math", "check_last_axis", "safe_norm", "Array"}
 
 
@@ -60,7 +61,7 @@ def test_all_lists_the_public_names_and_nothing_else(name):
 @pytest.mark.parametrize("name", FLAT_MODULES)
 def test_dir_shows_only_the_public_names(name):
     module = importlib.import_module(name)
-    assert dir(module) == sorted(module.__all__)
+    assert [n for n in dir(module) if not n.startswith("__")] == sorted(module.__all__)
     star: dict = {}
     exec(f"from {name} import *", star)
     assert not set(star) & HELPERS

@@ -30,8 +30,8 @@ _NAMES = {
     "integrate": "._integrate",
     "valid_bodies": "._integrate",
     "Renormalise": ".solvers",
-    "Rotation": "._rotation",
-    "Slerp": "._rotation",
+    "Rotation": "._algebra.rotation",
+    "Slerp": "._algebra.rotation",
     "Stepper": "._stepper",
     "StepperState": "._stepper",
     "RigidBodyTerm": ".dynamics",
@@ -79,8 +79,8 @@ if TYPE_CHECKING:  # the same names, for static tools (type checkers, the API do
     from . import special as special
     from ._integrate import integrate as integrate
     from ._integrate import valid_bodies as valid_bodies
-    from ._rotation import Rotation as Rotation
-    from ._rotation import Slerp as Slerp
+    from ._algebra.rotation import Rotation as Rotation
+    from ._algebra.rotation import Slerp as Slerp
     from ._stepper import Stepper as Stepper
     from ._stepper import StepperState as StepperState
     from .dynamics import RigidBodyTerm as RigidBodyTerm

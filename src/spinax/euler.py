@@ -8,18 +8,18 @@ broadcasts over leading axes, works in float32 and float64 and under ``jit``, ``
 ``jax.jit``); an unknown string is a ``ValueError`` naming it.
 """
 
-from ._euler.conversions import from_matrix as from_matrix
-from ._euler.conversions import from_quaternion as from_quaternion
-from ._euler.conversions import to_matrix as to_matrix
-from ._euler.conversions import to_quaternion as to_quaternion
-from ._euler.davenport import from_davenport as from_davenport
-from ._euler.davenport import to_davenport as to_davenport
-from ._euler.rates import GIMBAL_LOCK_TOL as GIMBAL_LOCK_TOL
-from ._euler.rates import gimbal_lock as gimbal_lock
-from ._euler.rates import gimbal_lock_distance as gimbal_lock_distance
-from ._euler.rates import omega_to_rates as omega_to_rates
-from ._euler.rates import rates_to_omega as rates_to_omega
-from ._euler.sequences import SEQUENCES as SEQUENCES
+from ._algebra.conversions.euler.conversions import from_matrix as from_matrix
+from ._algebra.conversions.euler.conversions import from_quaternion as from_quaternion
+from ._algebra.conversions.euler.conversions import to_matrix as to_matrix
+from ._algebra.conversions.euler.conversions import to_quaternion as to_quaternion
+from ._algebra.conversions.euler.davenport import from_davenport as from_davenport
+from ._algebra.conversions.euler.davenport import to_davenport as to_davenport
+from ._algebra.conversions.euler.rates import GIMBAL_LOCK_TOL as GIMBAL_LOCK_TOL
+from ._algebra.conversions.euler.rates import gimbal_lock as gimbal_lock
+from ._algebra.conversions.euler.rates import gimbal_lock_distance as gimbal_lock_distance
+from ._algebra.conversions.euler.rates import omega_to_rates as omega_to_rates
+from ._algebra.conversions.euler.rates import rates_to_omega as rates_to_omega
+from ._algebra.conversions.euler.sequences import SEQUENCES as SEQUENCES
 
 __all__ = [
     "GIMBAL_LOCK_TOL",

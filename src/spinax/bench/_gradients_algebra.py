@@ -9,7 +9,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation as ScipyRotation
 
 from .. import euler, matrix, quaternion
-from .._rotation import Rotation
+from .._algebra.rotation import Rotation
 from ._gradient_check import TRANSFORMS, Case, Point
 
 _V = np.array([0.3, -1.1, 0.7])

@@ -117,7 +117,7 @@ def measure(n: int, names=None, repeats: int = 7) -> list[tuple[str, float, floa
     After one compiling call each, the two are called alternately ``repeats`` times and the
     fastest call of each is kept: on a shared machine the minimum is the least disturbed.
     """
-    from .._rotation import Rotation, Slerp
+    from .._algebra.rotation import Rotation, Slerp
 
     theirs = scipy_jax()
     x = inputs(n)

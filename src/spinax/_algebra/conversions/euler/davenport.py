@@ -18,9 +18,9 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
-from .. import quaternion as _quaternion
-from .._math import cross, unit_and_norm
-from .._shapes import as_inexact, broadcast_batch, check_last_axis, reject
+from ...._math import cross, unit_and_norm
+from ...._shapes import as_inexact, broadcast_batch, check_last_axis, reject
+from ...base import quaternion as _quaternion
 from .conversions import _wrap, half_angles
 
 # Consecutive axes count as perpendicular when |n_i · n_{i+1}| <= this (scipy's tolerance).
@@ -117,7 +117,7 @@ def to_davenport(
 @functools.partial(jax.jit, static_argnums=2)
 def _to_davenport(q: Array, axes: Array, extrinsic: bool) -> tuple[Array, Array, Array]:
     units, bad_axes = _units(axes)
-    unit, zero = _quaternion._normalize(q)
+    unit, zero = _quaternion.normalize_core(q)
     # Everything that depends on the axes alone is computed at the axes' own shape (often one
     # set for the whole batch) and meets the quaternions only in the product below.
     # The algorithm is written for extrinsic axes; an intrinsic sequence is the reverse.

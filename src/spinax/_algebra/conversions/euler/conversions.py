@@ -3,10 +3,10 @@
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
+from ...._math import rescale
+from ...._shapes import check_last_axis, reject
+from ...base import quaternion as _quaternion
 from .. import matrix as _matrix
-from .. import quaternion as _quaternion
-from .._math import rescale
-from .._shapes import check_last_axis, reject
 from .sequences import elementary_matrix, elementary_quaternion, levi_civita, parse
 
 # At most this many ulp of the middle angle from the pole counts as gimbal lock. Round-off at the

@@ -4,8 +4,8 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
-from . import quaternion as _quaternion
-from ._shapes import check_last_axis, reject
+from ..._shapes import check_last_axis, reject
+from ..base.quaternion import normalize_core
 
 
 @jax.jit
@@ -40,6 +40,6 @@ def to_mrp(q: Float[ArrayLike, "*batch 4"]) -> Float[Array, "*batch 3"]:
 
 @jax.jit
 def _to_mrp(q: Array) -> tuple[Array, Array]:
-    unit, zero = _quaternion._normalize(q)
+    unit, zero = normalize_core(q)
     unit = jnp.where(unit[..., :1] < 0, -unit, unit)
     return unit[..., 1:] / (1 + unit[..., :1]), zero

@@ -1,23 +1,7 @@
-"""Unit quaternions: scalar first, Hamilton product, body → global.
+"""Quaternion arithmetic, the algebra's base layer: products, norms, the exp and log maps.
 
-Conventions: ``q = (q0, q1, q2, q3) = (cos θ/2, n sin θ/2)``, Hamilton product
-(``ij = k``), and ``q = q^GB`` takes body components to global ones, ``[0, v^G] = q [0, v^B] q*``.
-``q`` and ``−q`` are the same rotation; ``canonicalize`` picks one. Every function works on the
-last axis and broadcasts over leading axes; float32 and float64 both work.
-
-Products (``multiply``, ``conjugate``, ``rotate``, ``kinematics``) are the plain algebra and
-assume unit quaternions where a rotation is meant. Conversions (``normalize``, ``inverse``,
-``to_matrix``, ``to_axis_angle``, ``to_rotvec``, ``slerp``, ``angle_between``) accept any
-nonzero scale: they first divide (exactly) by a power of two near ``max |q_i|``, so quaternions
-of size 1e±200 (float64) or 1e±20 (float32) neither overflow nor underflow.
-
-Errors: a wrong shape raises ``ValueError`` at trace time naming the argument. A zero quaternion
-given to a conversion (a zero axis to ``from_axis_angle``, a matrix with determinant <= 0 to
-``from_matrix``) raises ``ValueError`` naming the problem and the batch indices when the values
-are concrete; under ``jit``/``vmap``/``grad`` the offending batch elements become NaN and the
-others are unchanged, bit for bit. Each such function is a jitted core returning the value and
-a mask of bad elements, and a thin wrapper that checks the mask when it is concrete; the other
-functions are jitted whole, so eager calls compile once per shape and dtype.
+The functions behind :mod:`spinax.quaternion` (conventions and error policy there). Imports
+only the shared helpers, so every other file of the algebra can build on it.
 """
 
 import functools
@@ -27,46 +11,9 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float, PRNGKeyArray
 
-from . import _components
-from ._align_vectors import align_vectors as align_vectors
-from ._math import det3, safe_norm, unit_and_norm
-from ._mrp import from_mrp as from_mrp
-from ._mrp import to_mrp as to_mrp
-from ._quaternion_mean import mean as mean
-from ._shapes import as_inexact, broadcast_batch, check_last_axis, check_square, reject
-
-__all__ = [
-    "align_vectors",
-    "angle_between",
-    "canonicalize",
-    "conjugate",
-    "from_axis_angle",
-    "from_matrix",
-    "from_mrp",
-    "from_rotvec",
-    "from_xyzw",
-    "identity",
-    "inverse",
-    "kinematics",
-    "mean",
-    "multiply",
-    "norm",
-    "normalize",
-    "random",
-    "rotate",
-    "slerp",
-    "to_axis_angle",
-    "to_matrix",
-    "to_mrp",
-    "to_rotvec",
-    "to_xyzw",
-]
-
-
-def __dir__() -> list[str]:
-    # The imported helpers (jax, jnp, shape checks) stay out of tab completion.
-    return sorted(__all__)
-
+from ... import _components
+from ..._math import safe_norm, unit_and_norm
+from ..._shapes import as_inexact, broadcast_batch, check_last_axis, reject
 
 _ZERO = "is a zero quaternion"
 
@@ -104,14 +51,15 @@ def norm(q: Float[ArrayLike, "*batch 4"]) -> Float[Array, "*batch"]:
 
 
 @jax.jit
-def _normalize(q: Array) -> tuple[Array, Array]:
+def normalize_core(q: Array) -> tuple[Array, Array]:
+    """``(q / |q|, q == 0)``: the core of ``normalize``, for the algebra's other cores."""
     unit, _, zero = unit_and_norm(q)
     return unit, zero
 
 
 def normalize(q: Float[ArrayLike, "*batch 4"]) -> Float[Array, "*batch 4"]:
     """``q / |q|``: the unit quaternion of the same rotation. A zero ``q`` is an error."""
-    return reject(*_normalize(check_last_axis(q, 4, "q")), f"q {_ZERO}")
+    return reject(*normalize_core(check_last_axis(q, 4, "q")), f"q {_ZERO}")
 
 
 def inverse(q: Float[ArrayLike, "*batch 4"]) -> Float[Array, "*batch 4"]:
@@ -219,7 +167,7 @@ def to_axis_angle(
 
 @jax.jit
 def _to_axis_angle(q: Array) -> tuple[Array, Array, Array]:
-    q, zero = _normalize(q)
+    q, zero = normalize_core(q)
     q = canonicalize(q)
     axis, sin_half, no_axis = unit_and_norm(q[..., 1:])
     axis = jnp.where(no_axis[..., None], jnp.array([1, 0, 0], dtype=q.dtype), axis)
@@ -248,66 +196,8 @@ def to_rotvec(q: Float[ArrayLike, "*batch 4"]) -> Float[Array, "*batch 3"]:
     The inverse of ``from_rotvec`` for ``|r| < π`` (at exactly π the sign follows
     ``canonicalize``). Finite gradients at the identity. A zero ``q`` is an error.
     """
-    unit, zero = _normalize(check_last_axis(q, 4, "q"))
+    unit, zero = normalize_core(check_last_axis(q, 4, "q"))
     return reject(_log(unit), zero, f"q {_ZERO}")
-
-
-def to_matrix(q: Float[ArrayLike, "*batch 4"]) -> Float[Array, "*batch 3 3"]:
-    """Rotation matrix ``R = R^GB`` (``v^G = R v^B``); columns are the body axes in G.
-
-    ``q`` is normalised first, so ``R`` is orthonormal for any nonzero scale of ``q``; a zero
-    ``q`` is an error.
-    """
-    return reject(*_to_matrix(check_last_axis(q, 4, "q")), f"q {_ZERO}")
-
-
-@jax.jit
-def _to_matrix(q: Array) -> tuple[Array, Array]:
-    q, zero = _normalize(q)
-    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    rows = [
-        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-    ]
-    return jnp.stack([jnp.stack(row, axis=-1) for row in rows], axis=-2), zero
-
-
-def from_matrix(R: Float[ArrayLike, "*batch 3 3"]) -> Float[Array, "*batch 4"]:
-    """Canonical unit quaternion of a rotation matrix ``R = R^GB``.
-
-    Shepperd's method as Markley states it (S. W. Shepperd, J. Guidance Control 1 (1978) 223;
-    F. L. Markley, J. Guidance Control Dyn. 31 (2008) 440): each column of
-
-        [[1+tr,     R32−R23,     R13−R31,     R21−R12   ],
-         [R32−R23,  1+2R11−tr,   R12+R21,     R13+R31   ],
-         [R13−R31,  R12+R21,     1+2R22−tr,   R23+R32   ],
-         [R21−R12,  R13+R31,     R23+R32,     1+2R33−tr ]]
-
-    is ``4 q_i q``; the column with the largest diagonal (``|q_i| ≥ ½``) is normalised. The
-    choice is a one-hot selection, so ``vmap`` and gradients see no branches, and the unchosen
-    columns are polynomials (always finite). Noisy matrices (a few ulp off orthonormal, trace
-    slightly above 3, near 180°) give a unit quaternion to round-off. The sign follows
-    ``canonicalize``. A matrix with determinant <= 0 is an error.
-    """
-    q, bad = _from_matrix(check_square(R, 3, "R"))
-    return reject(q, bad, "R has determinant <= 0 (not a rotation)")
-
-
-@jax.jit
-def _from_matrix(R: Array) -> tuple[Array, Array]:
-    r = [[R[..., i, j] for j in range(3)] for i in range(3)]
-    trace = r[0][0] + r[1][1] + r[2][2]
-    k = [
-        [1 + trace, r[2][1] - r[1][2], r[0][2] - r[2][0], r[1][0] - r[0][1]],
-        [r[2][1] - r[1][2], 1 + 2 * r[0][0] - trace, r[0][1] + r[1][0], r[0][2] + r[2][0]],
-        [r[0][2] - r[2][0], r[0][1] + r[1][0], 1 + 2 * r[1][1] - trace, r[1][2] + r[2][1]],
-        [r[1][0] - r[0][1], r[0][2] + r[2][0], r[1][2] + r[2][1], 1 + 2 * r[2][2] - trace],
-    ]
-    k = jnp.stack([jnp.stack(row, axis=-1) for row in k], axis=-2)
-    diagonal = jnp.diagonal(k, axis1=-2, axis2=-1)
-    choice = jax.nn.one_hot(jnp.argmax(diagonal, axis=-1), 4, dtype=R.dtype)
-    return canonicalize(unit_and_norm(jnp.sum(choice[..., None] * k, axis=-2))[0]), det3(R) <= 0
 
 
 @jax.jit
@@ -326,8 +216,8 @@ def to_xyzw(q: Float[ArrayLike, "*batch 4"]) -> Float[Array, "*batch 4"]:
 
 def _units(q0: Array, q1: Array) -> tuple[Array, Array, Array]:
     """Both quaternions normalised and broadcast, and where either is zero."""
-    u0, zero0 = _normalize(q0)
-    u1, zero1 = _normalize(q1)
+    u0, zero0 = normalize_core(q0)
+    u1, zero1 = normalize_core(q1)
     u0, u1, zero0, zero1 = broadcast_batch((u0, 1), (u1, 1), (zero0, 0), (zero1, 0))
     return u0, u1, zero0 | zero1
 

@@ -4,10 +4,11 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
-from . import quaternion as _quaternion
-from ._eigen import dominant_eigenvector
-from ._math import cross, det3, unit_and_norm
-from ._shapes import as_inexact, check_last_axis
+from ..._eigen import dominant_eigenvector
+from ..._math import cross, det3, unit_and_norm
+from ..._shapes import as_inexact, check_last_axis
+from ..base import quaternion as _quaternion
+from ..conversions.quaternion_matrix import to_matrix
 
 # |(1 + a·b, b × a)| below this many ulp counts as antiparallel (see _fixed_primary).
 _ANTIPARALLEL = 64
@@ -127,7 +128,7 @@ def _q_method(a: Array, b: Array, weights: Array) -> tuple[Array, Array]:
     z = jnp.stack([B[2, 1] - B[1, 2], B[0, 2] - B[2, 0], B[1, 0] - B[0, 1]])
     K = jnp.block([[sigma[None, None], z[None, :]], [z[:, None], B + B.T - sigma * jnp.eye(3)]])
     q = _quaternion.canonicalize(dominant_eigenvector(K))
-    H = _quaternion.to_matrix(q).T @ B
+    H = to_matrix(q).T @ B
     trace = jnp.trace(H)
     kappa = (trace * trace - jnp.sum(H * H.T)) / 2
     zeta = trace * kappa - det3(H)

@@ -11,8 +11,8 @@ Quaternions are scalar first ``(w, x, y, z)``.
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
-from .. import _components
-from .._euler.sequences import parse
+from ... import _components
+from ..conversions.euler.sequences import parse
 
 
 def _safe_sqrt(sq: Array) -> Array:

@@ -5,8 +5,8 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
-from .. import quaternion
-from .._shapes import as_inexact
+from ..._shapes import as_inexact
+from ..base import quaternion
 from .rotation import Rotation, _of
 
 

@@ -11,9 +11,14 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, ArrayLike, Float
 
-from .. import euler, quaternion
-from .. import matrix as _matrix
-from .._shapes import as_inexact, check_last_axis, check_square, reject
+from ..._shapes import as_inexact, check_last_axis, check_square, reject
+from ..base import quaternion
+from ..conversions import matrix as _matrix
+from ..conversions import quaternion_matrix
+from ..conversions.euler import conversions as _euler
+from ..conversions.euler import davenport as _davenport
+from ..derived.align_vectors import align_vectors
+from ..derived.mean import mean
 from . import _unit
 
 
@@ -25,7 +30,7 @@ class Rotation(eqx.Module):
     :attr:`quaternion`, ``(*shape, 4)`` **scalar first** (spinax's convention), so it passes
     through ``jax.jit``, ``jax.vmap`` and ``jax.grad``; every method calls spinax's functions
     (:mod:`spinax.quaternion`, :mod:`spinax.matrix`, :mod:`spinax.euler`), or on the hot paths
-    their component-wise forms for unit quaternions (``_rotation/_unit.py``). The rotation is
+    their component-wise forms for unit quaternions (``_algebra/rotation/_unit.py``). The rotation is
     active and takes B components to A (body to global): ``r.apply(v^B) = v^G``.
 
     Quaternions going in and out follow **scipy's default, scalar last** ``(x, y, z, w)``, for
@@ -88,7 +93,7 @@ class Rotation(eqx.Module):
         <= 0 is a ``ValueError``."""
         matrix = _finite(check_square(matrix, 3, "matrix"), 2, "matrix")
         R = matrix if assume_valid else _matrix.orthonormalize(matrix)
-        return _of(quaternion.from_matrix(R))
+        return _of(quaternion_matrix.from_matrix(R))
 
     @staticmethod
     def from_rotvec(rotvec: Float[ArrayLike, "*shape 3"], degrees: bool = False) -> "Rotation":
@@ -130,7 +135,7 @@ class Rotation(eqx.Module):
         if len(seq) == 2 and seq[0] == seq[1]:
             raise ValueError(f"seq {seq!r} repeats an axis: consecutive axes must differ")
         axes = np.eye(3)[["xyz".index(a) for a in seq.lower()]]
-        return _of(euler.from_davenport(axes, "e" if seq.islower() else "i", angles))
+        return _of(_davenport.from_davenport(axes, "e" if seq.islower() else "i", angles))
 
     @staticmethod
     def from_davenport(
@@ -143,7 +148,7 @@ class Rotation(eqx.Module):
         ``"e"`` extrinsic or ``"i"`` intrinsic); see :func:`spinax.euler.from_davenport`."""
         angles = as_inexact(angles)
         angles = _finite(angles, min(angles.ndim, 1), "angles")
-        return _of(euler.from_davenport(axes, order, _radians(angles, degrees)))
+        return _of(_davenport.from_davenport(axes, order, _radians(angles, degrees)))
 
     @staticmethod
     def identity(
@@ -204,7 +209,7 @@ class Rotation(eqx.Module):
         ``return_sensitivity`` also the ``(3, 3)`` sensitivity matrix (a ``ValueError`` for a
         single pair or an infinite weight, as scipy).
         """
-        q, rssd, sensitivity = quaternion.align_vectors(a, b, weights)
+        q, rssd, sensitivity = align_vectors(a, b, weights)
         if return_sensitivity:
             n = 1 if jnp.ndim(a) == 1 else jnp.shape(a)[0]
             w = jnp.asarray(weights) if weights is not None else jnp.ones(n)
@@ -246,7 +251,7 @@ class Rotation(eqx.Module):
         ``suppress_warnings`` is accepted for scipy's signature: spinax never warns.
         """
         del suppress_warnings
-        angles = euler.from_quaternion(self.quaternion, seq)
+        angles = _euler.from_quaternion(self.quaternion, seq)
         return jnp.rad2deg(angles) if degrees else angles
 
     def as_davenport(
@@ -259,7 +264,7 @@ class Rotation(eqx.Module):
     ) -> Float[Array, "*shape 3"]:
         """Davenport angles about three axes; :func:`spinax.euler.to_davenport` (no warnings)."""
         del suppress_warnings
-        angles = euler.to_davenport(self.quaternion, axes, order)
+        angles = _davenport.to_davenport(self.quaternion, axes, order)
         return jnp.rad2deg(angles) if degrees else angles
 
     # Algebra ------------------------------------------------------------------------------
@@ -329,7 +334,7 @@ class Rotation(eqx.Module):
     ) -> "Rotation":
         """Chordal L2 mean over the batch ``axis`` (all by default); Markley's eigenvector method,
         :func:`spinax.quaternion.mean`."""
-        return _of(quaternion.mean(self.quaternion, weights, axis))
+        return _of(mean(self.quaternion, weights, axis))
 
     def reduce(
         self,

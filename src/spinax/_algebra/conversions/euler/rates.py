@@ -3,8 +3,8 @@
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Bool, Float
 
-from .._math import cross
-from .._shapes import check_last_axis
+from ...._math import cross
+from ...._shapes import check_last_axis
 from .sequences import Sequence, elementary_matrix, parse
 
 

@@ -6,9 +6,9 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
-from . import quaternion as _quaternion
-from ._eigen import dominant_eigenvector
-from ._shapes import as_inexact, check_last_axis, reject
+from ..._eigen import dominant_eigenvector
+from ..._shapes import as_inexact, check_last_axis, reject
+from ..base import quaternion as _quaternion
 
 
 def mean(

@@ -1,0 +1,2 @@
+"""Euler angles: sequences, conversions, Davenport angles, rates; the public names live in
+:mod:`spinax.euler`."""

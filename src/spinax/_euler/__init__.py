@@ -1,1 +1,0 @@
-"""Euler angles, in small pieces; the public names live in :mod:`spinax.euler`."""
