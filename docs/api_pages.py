@@ -30,6 +30,7 @@ _TORQUES = [
     "TorqueFunction",
     "TorqueSum",
     "euler_equations",
+    "split_damping",
 ]
 # uri -> (title, text under the title, [(path, members or None), ...])
 PAGES: dict[str, tuple[str, str, list[tuple[str, list[str] | None]]]] = {

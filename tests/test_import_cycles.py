@@ -18,6 +18,13 @@ Which imports count:
   helper module such as ``spinax._shapes``, or a private room such as ``spinax._integrate``
   imported through its ``__init__``) may be imported from anywhere in spinax; what lies inside
   a private room (``spinax._x._y``) is private to that room like any other.
+
+  What two packages share lives in a top-level helper (``spinax._math``, ``spinax._shapes``,
+  ``spinax._components``, ``spinax._validation``, ``spinax._atomic``) or is exported by the
+  owning package's ``__init__`` (``spinax.models.split_damping``, ``spinax._integrate``'s
+  checks). ``FRIENDS`` names the one deliberate exception: ``spinax.special`` is the closed
+  forms' own library, and ``spinax.exact`` calls its kernels (the Landen data of ``ellipj``
+  computed once for many arguments, the reduced Legendre integrals) that are not public API.
 """
 
 import ast
@@ -28,6 +35,10 @@ import pytest
 
 SRC = pathlib.Path(__file__).resolve().parent.parent / "src"
 PACKAGE = "spinax"
+# importer package -> the package whose private modules it may import (see the docstring)
+FRIENDS = {"spinax.exact": "spinax.special"}
+# The fit command's parser is moving into cli/ (issue 27); this entry goes with fit/cli.py.
+MOVING = {"spinax.fit.cli": "spinax.cli"}
 
 
 def _modules() -> dict[str, pathlib.Path]:
@@ -170,7 +181,10 @@ def _reach_ins() -> list[str]:
         for node in _imports(tree, module_level_only=False):
             for target in _targets(importer, node):
                 owner = _owner(target)
-                if owner is not None and owner != PACKAGE and not _is_inside(importer, owner):
+                if owner is None or owner == PACKAGE or _is_inside(importer, owner):
+                    continue
+                excused = {v for k, v in {**FRIENDS, **MOVING}.items() if _is_inside(importer, k)}
+                if owner not in excused:
                     bad.append(f"{importer} (line {node.lineno}): {target}")
     return sorted(set(bad))
 

@@ -82,7 +82,7 @@ def test_failed_write_leaves_nothing(tmp_path, rng):
     t, q, _ = _trajectory(rng)
     target = io.save_trajectory(tmp_path / "keep.csv", t, q)
     before = target.read_bytes()
-    with pytest.raises(ValueError), io._atomic.atomic_open(target) as f:
+    with pytest.raises(ValueError), spinax._atomic.atomic_open(target) as f:
         f.write("half")
         raise ValueError("boom")
     assert target.read_bytes() == before

@@ -12,7 +12,7 @@ import pytest
 from _bad_trajectory_files import BAD_FILES, good_npz
 
 from spinax import io
-from spinax.io._atomic import all_or_none
+from spinax._atomic import all_or_none
 
 
 def _unit(rng, shape):

@@ -77,10 +77,10 @@ if TYPE_CHECKING:  # the same names, for static tools (type checkers, the API do
     from . import scenes as scenes
     from . import solvers as solvers
     from . import special as special
-    from ._integrate import integrate as integrate
-    from ._integrate import valid_bodies as valid_bodies
     from ._algebra.rotation import Rotation as Rotation
     from ._algebra.rotation import Slerp as Slerp
+    from ._integrate import integrate as integrate
+    from ._integrate import valid_bodies as valid_bodies
     from ._stepper import Stepper as Stepper
     from ._stepper import StepperState as StepperState
     from .dynamics import RigidBodyTerm as RigidBodyTerm

@@ -16,6 +16,7 @@ from jaxtyping import Array, ArrayLike
 
 Quat = tuple[Array, Array, Array, Array]
 Vec = tuple[Array, Array, Array]
+Torque = Vec | None  # None: a torque-free body (no additions at all)
 
 
 def unstack(x: ArrayLike) -> tuple[Array, ...]:

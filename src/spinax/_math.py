@@ -93,3 +93,11 @@ def det3(m: Float[ArrayLike, "*batch 3 3"]) -> Float[Array, "*batch"]:
     """Determinant of 3 × 3 matrices as the triple product of their columns, ``a · (b × c)``."""
     m = jnp.asarray(m)
     return jnp.sum(m[..., :, 0] * cross(m[..., :, 1], m[..., :, 2]), axis=-1)
+
+
+def one_minus_exp_ratio(x: Float[Array, "*batch"]) -> Float[Array, "*batch"]:
+    """``(1 − e^{−x})/x = −expm1(−x)/x``, with ``1 − x/2 + x²/6 − x³/24`` for ``|x| < 1e-4``
+    (error below x⁴/120 ≈ 1e-18) so that x = 0, and its gradient, are exact."""
+    small = jnp.abs(x) < 1e-4
+    x_safe = jnp.where(small, 1, x)
+    return jnp.where(small, 1 + x * (-1 / 2 + x * (1 / 6 - x / 24)), -jnp.expm1(-x_safe) / x_safe)

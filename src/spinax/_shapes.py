@@ -9,7 +9,7 @@ float16, bfloat16) raises `ValueError` at trace time, naming the argument. A bad
 gives NaN in exactly the offending batch elements, and no other element, nor its gradient,
 changes because of them, bit for bit.
 
-``reject`` implements the value half for the algebra, the models (``models._validation``) and
+``reject`` implements the value half for the algebra, the models (``spinax._validation``) and
 ``integrate`` (``_integrate._checks``).
 """
 

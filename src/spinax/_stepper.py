@@ -18,16 +18,16 @@ from jaxtyping import Array, ArrayLike, Float, PyTree, Real
 
 from . import _components
 from ._components import Vec
-from ._integrate._checks import (
+from ._integrate import (
     check_body_dtypes,
     check_stepped_batch,
     check_times,
     checked_state,
 )
 from ._shapes import as_inexact, check_float_dtype, numpy_unless_traced, reject
+from ._validation import FINITE, validated
 from .dynamics import RigidBodyTerm
 from .models import ComponentState, RigidBody, State
-from .models._validation import FINITE, validated
 from .solvers import AbstractSplitting
 
 _FRAMES = ("body", "global")

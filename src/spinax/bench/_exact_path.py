@@ -20,7 +20,7 @@ import numpy as np
 
 import spinax
 
-from .._integrate._norms import PerBodyRMSNorm
+from .._integrate import PerBodyRMSNorm
 from ._report import markdown_table, write_text
 from ._timing import timed
 

@@ -87,8 +87,8 @@ def plan_outputs(scene: Scene, scene_file: Path | None, **flags: str | None) -> 
 def write_outputs(outputs: Outputs, t: np.ndarray, q: np.ndarray, omega: np.ndarray) -> None:
     """Write ``t (T,)``, ``q (T, *batch, 4)``, ``ω (T, *batch, 3)`` to every output, replacing
     old files only when all are written (``spinax.io``'s ``all_or_none``)."""
+    from .._atomic import all_or_none
     from ..io import save_trajectory, write_extxyz, write_vtk
-    from ..io._atomic import all_or_none
 
     frames = (q, omega) if q.ndim == 3 else (q[:, None], omega[:, None])  # (T, N, ...)
     new_directory = outputs.vtk is not None and not outputs.vtk.exists()

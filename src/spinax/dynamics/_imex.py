@@ -3,8 +3,7 @@
 import diffrax as dfx
 import jax.numpy as jnp
 
-from ..models import ComponentBody, ComponentState, RigidBody
-from ..models._torque import split_damping
+from ..models import ComponentBody, ComponentState, RigidBody, split_damping
 from ._term import RigidBodyTerm
 
 

@@ -6,9 +6,10 @@ the exact flow of ``_free``, and rotated back.
 """
 
 import jax.numpy as jnp
-from jaxtyping import Array, ArrayLike, Float
+from jaxtyping import ArrayLike, Float
 
 from .. import quaternion
+from .._math import one_minus_exp_ratio
 from .._shapes import as_inexact
 from ..models import AbstractInertia, State
 from ._free import _check_times, over_times, principal_flow
@@ -57,14 +58,6 @@ def free_motion(
     return State(q, omega)
 
 
-def _one_minus_exp_ratio(x: Float[Array, "*batch"]) -> Float[Array, "*batch"]:
-    """``(1 − e^{−x})/x = −expm1(−x)/x``, with ``1 − x/2 + x²/6 − x³/24`` for ``|x| < 1e-4``
-    (error below x⁴/120 ≈ 1e-18) so that x = 0, and its gradient, are exact."""
-    small = jnp.abs(x) < 1e-4
-    x_safe = jnp.where(small, 1, x)
-    return jnp.where(small, 1 + x * (-1 / 2 + x * (1 / 6 - x / 24)), -jnp.expm1(-x_safe) / x_safe)
-
-
 def damped_motion(
     inertia: AbstractInertia,
     gamma: Float[ArrayLike, "*batch"],
@@ -94,7 +87,7 @@ def damped_motion(
 
     def at(t):
         rate = gamma * t
-        q, omega = at_free(t * _one_minus_exp_ratio(rate))
+        q, omega = at_free(t * one_minus_exp_ratio(rate))
         decay = jnp.broadcast_to(jnp.exp(-rate), omega.shape[:-1])
         return q, decay[..., None] * omega
 

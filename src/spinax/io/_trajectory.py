@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._atomic import atomic_open
+from .._atomic import atomic_open
 
 CONVENTIONS = (
     "spinax trajectory v2; arrays time first: t (T,), q (T, N, 4), omega (T, N, 3), without N "

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import quaternion
-from ._atomic import atomic_open
+from .._atomic import atomic_open
 
 
 def _frames(q, positions, omega):

@@ -23,6 +23,7 @@ from ._torque import NoTorque as NoTorque
 from ._torque import ProportionalDamping as ProportionalDamping
 from ._torque import TorqueFunction as TorqueFunction
 from ._torque import TorqueSum as TorqueSum
+from ._torque import split_damping as split_damping
 
 __all__ = [
     "AbstractDiagonalInertia",
@@ -48,4 +49,5 @@ __all__ = [
     "TorqueFunction",
     "TorqueSum",
     "euler_equations",
+    "split_damping",
 ]

@@ -14,12 +14,12 @@ from jaxtyping import Array, ArrayLike, Float
 from .. import quaternion
 from .._components import stack, unstack
 from .._shapes import as_inexact, check_last_axis
+from .._validation import FINITE, POSITIVE, TRIANGLE, slack, validated
 from ._inertia_components import (
     AbstractInertiaComponents,
     DiagonalInertiaComponents,
     TensorInertiaComponents,
 )
-from ._validation import FINITE, POSITIVE, TRIANGLE, slack, validated
 
 
 class AbstractInertia(eqx.Module):

@@ -12,9 +12,7 @@ import equinox as eqx
 import jax.numpy as jnp
 from jaxtyping import Array
 
-from .._components import Vec, add, cross, product
-
-Torque = Vec | None  # None: a torque-free body (no additions at all)
+from .._components import Torque, Vec, add, cross, product
 
 
 class AbstractInertiaComponents(eqx.Module):

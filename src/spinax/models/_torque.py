@@ -17,10 +17,10 @@ from .. import _components as c
 from .. import quaternion
 from .._math import cross
 from .._shapes import as_inexact, check_last_axis
+from .._validation import FINITE, NON_NEGATIVE, validated
 from ._inertia import AbstractInertia
 from ._inertia_components import AbstractInertiaComponents, Torque
 from ._state import State
-from ._validation import FINITE, NON_NEGATIVE, validated
 
 
 def _like_omega(value: Array, state: State) -> Float[Array, "*batch 3"]:

@@ -8,10 +8,9 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Float, Real
 
-from .._components import Vec, axpy
+from .._components import Torque, Vec, axpy
 from ..dynamics import BodyQuery
 from ..models import AbstractDiagonalInertia, ComponentBody, ComponentState
-from ..models._inertia_components import Torque
 from ._interpolation import SlerpInterpolation
 
 

@@ -3,9 +3,8 @@
 import jax.numpy as jnp
 
 from .._components import Vec, conjugate, product, rotate, scale, unstack
-from ..exact._motion import _one_minus_exp_ratio
-from ..models import ComponentBody, Damping, DiagonalInertiaComponents
-from ..models._torque import split_damping
+from .._math import one_minus_exp_ratio
+from ..models import ComponentBody, Damping, DiagonalInertiaComponents, split_damping
 from ._exact_splitting import exact_free_drift
 from ._splitting import AbstractSplitting
 
@@ -46,7 +45,7 @@ class DampedSplitting(AbstractSplitting):
         omega = body.inertia.solve(momentum)
         if split.proportional is not None:
             x = h * split.proportional.gamma.astype(h.dtype)
-            ratio = _one_minus_exp_ratio(x)
+            ratio = one_minus_exp_ratio(x)
             q, omega = exact_free_drift(body, h, q, scale(ratio, omega))
             omega = scale(jnp.exp(-x) / ratio, omega)
         else:

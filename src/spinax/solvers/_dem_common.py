@@ -18,9 +18,18 @@ from typing import Any
 
 from jaxtyping import Array, Float, Real
 
-from .._components import Quat, Vec, axpy, normalise, rotate, rotate_inverse, scale, times_pure
-from ..models import ComponentBody, ComponentState
-from ..models._inertia_components import AbstractInertiaComponents, Torque
+from .._components import (
+    Quat,
+    Torque,
+    Vec,
+    axpy,
+    normalise,
+    rotate,
+    rotate_inverse,
+    scale,
+    times_pure,
+)
+from ..models import AbstractInertiaComponents, ComponentBody, ComponentState
 from ._base import body_at, step_size
 
 

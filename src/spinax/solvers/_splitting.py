@@ -6,9 +6,8 @@ from typing import Any, ClassVar
 import diffrax as dfx
 from jaxtyping import Array, Float
 
-from .._components import Quat, Vec
+from .._components import Quat, Torque, Vec
 from ..models import ComponentBody, ComponentState
-from ..models._inertia_components import Torque
 from ._base import AbstractRotationSolver, body_at, kick, restart_if_jumped, step_size
 
 

@@ -30,8 +30,8 @@ class Rotation(eqx.Module):
     :attr:`quaternion`, ``(*shape, 4)`` **scalar first** (spinax's convention), so it passes
     through ``jax.jit``, ``jax.vmap`` and ``jax.grad``; every method calls spinax's functions
     (:mod:`spinax.quaternion`, :mod:`spinax.matrix`, :mod:`spinax.euler`), or on the hot paths
-    their component-wise forms for unit quaternions (``_algebra/rotation/_unit.py``). The rotation is
-    active and takes B components to A (body to global): ``r.apply(v^B) = v^G``.
+    their component-wise forms for unit quaternions (``_algebra/rotation/_unit.py``). The
+    rotation is active and takes B components to A (body to global): ``r.apply(v^B) = v^G``.
 
     Quaternions going in and out follow **scipy's default, scalar last** ``(x, y, z, w)``, for
     drop-in compatibility: ``from_quat(q)``, ``as_quat()`` and the constructor take

@@ -15,7 +15,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, ArrayLike
 
-from .._shapes import check_float_dtype, reject
+from ._shapes import check_float_dtype, reject
 
 Condition = tuple[str, Callable[..., ArrayLike]]
 
