@@ -5,7 +5,8 @@ object, a module path with ``None`` renders the module and every name of its ``_
 module path with a list renders those members only. Each page's uri must also be in the nav
 (``mkdocs.yml``, "API reference"); ``tests/test_docs.py`` checks that both lists agree and that
 every public name of spinax (``spinax.__all__`` and each public module's ``__all__``) is on some
-page. mkdocstrings renders the pages from the docstrings (griffe reads ``src/`` statically).
+page. mkdocstrings renders the pages from the docstrings (griffe reads ``src/`` statically). The
+page of the ``spinax`` namespace (``api/spinax.md``) is written from ``spinax.__all__``.
 """
 
 _INERTIA = [
@@ -96,10 +97,40 @@ def page_text(title: str, intro: str, entries: list[tuple[str, list[str] | None]
     return text
 
 
+NAMESPACE_INTRO = (
+    "Every name of `spinax.__all__`. `spinax.integrate`, `spinax.valid_bodies`, `spinax.Stepper`,\n"
+    "`spinax.StepperState`, `spinax.Rotation` and `spinax.Slerp` live here; every other name is\n"
+    "the same object as in its home module (`spinax.RigidBody is spinax.models.RigidBody`).\n"
+    "Names and subpackages load on first use, so `import spinax` does not import JAX."
+)
+
+
+def namespace_page() -> str:
+    """The page of the ``spinax`` namespace: a table of ``spinax.__all__``, written from the
+    package's one list of its public names (importing spinax loads none of them)."""
+    import spinax
+
+    rows = ["| name | where |", "| --- | --- |"]
+    for name in spinax.__all__:
+        home = spinax._NAMES.get(name, "")
+        if name == "__version__":
+            rows.append(f'| `spinax.__version__` | the version string, `"{spinax.__version__}"` |')
+        elif name in spinax._SUBMODULES:
+            rows.append(f"| [`spinax.{name}`][spinax.{name}] | module |")
+        elif home.startswith("._"):  # a private module: the name's documented home is spinax
+            rows.append(f"| [`spinax.{name}`][spinax.{name}] | here |")
+        else:
+            module = "spinax" + home
+            rows.append(f"| [`spinax.{name}`][{module}.{name}] | from `{module}` |")
+    return "# The `spinax` namespace\n\n" + NAMESPACE_INTRO + "\n\n" + "\n".join(rows) + "\n"
+
+
 def on_files(files, config):
     from mkdocs.structure.files import File  # here, so that the tests import PAGES without mkdocs
 
-    for uri, (title, intro, entries) in PAGES.items():
+    pages = {uri: page_text(*entry) for uri, entry in PAGES.items()}
+    pages["api/spinax.md"] = namespace_page()
+    for uri, content in pages.items():
         if files.get_file_from_path(uri) is None:
-            files.append(File.generated(config, uri, content=page_text(title, intro, entries)))
+            files.append(File.generated(config, uri, content=content))
     return files

@@ -45,11 +45,15 @@ def test_custom_torque_how_to_runs():
     _run_blocks("custom_torque.md")
 
 
-def _api_pages():
+def _api_module():
     spec = importlib.util.spec_from_file_location("api_pages", DOCS / "api_pages.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    return module.PAGES
+    return module
+
+
+def _api_pages():
+    return _api_module().PAGES
 
 
 def _public_names() -> list[str]:
@@ -91,7 +95,7 @@ def test_every_public_name_is_in_the_api_reference():
                     assert name in obj.__all__, f"{path}.{name} is not public"
                     shown_paths.add(f"{path}.{name}")
                     shown_objects.append(getattr(obj, name))
-    namespace_page = (DOCS / "api" / "spinax.md").read_text()
+    namespace_page = _api_module().namespace_page()
     missing = []
     for path in _public_names():
         if path == "spinax.__version__":

@@ -10,23 +10,7 @@ import pytest
 
 import spinax
 
-PUBLIC_MODULES = [
-    "spinax",
-    "spinax.analysis",
-    "spinax.bench",
-    "spinax.dynamics",
-    "spinax.euler",
-    "spinax.exact",
-    "spinax.fit",
-    "spinax.io",
-    "spinax.matrix",
-    "spinax.models",
-    "spinax.plot",
-    "spinax.quaternion",
-    "spinax.scenes",
-    "spinax.solvers",
-    "spinax.special",
-]
+PUBLIC_MODULES = ["spinax"] + [f"spinax.{name}" for name in spinax._SUBMODULES]
 # Modules whose functions sit next to imported helpers (analysis), or that re-export the
 # algebra's (spinax._algebra): no helper may show.
 FLAT_MODULES = ["spinax.analysis", "spinax.euler", "spinax.matrix", "spinax.quaternion"]
@@ -83,3 +67,18 @@ def test_plot_and_scenes_are_attributes_after_import_spinax_and_load_lazily():
 def test_unknown_attribute_is_still_an_attribute_error():
     with pytest.raises(AttributeError, match="'spinax' has no attribute 'plots'"):
         spinax.plots  # noqa: B018
+
+
+def test_the_lazy_names_are_the_static_imports():
+    """``spinax._NAMES`` is read from the ``TYPE_CHECKING`` imports line by line: every import
+    there (however formatted) is found, with its module."""
+    import ast
+
+    tree = ast.parse(open(spinax.__file__, encoding="utf-8").read())
+    block = next(
+        n for n in tree.body if isinstance(n, ast.If) and ast.unparse(n.test) == "TYPE_CHECKING"
+    )
+    static = {a.asname: "." * n.level + (n.module or "") for n in block.body for a in n.names}
+    assert all(a.asname == a.name for n in block.body for a in n.names)
+    assert static == {**dict.fromkeys(spinax._SUBMODULES, "."), **spinax._NAMES}
+    assert spinax.__all__ == ["__version__", *static]

@@ -10,59 +10,10 @@ from typing import TYPE_CHECKING
 
 __version__ = "0.1.0"
 
-_SUBMODULES = (
-    "analysis",
-    "bench",
-    "dynamics",
-    "euler",
-    "exact",
-    "fit",
-    "io",
-    "matrix",
-    "models",
-    "plot",
-    "quaternion",
-    "scenes",
-    "solvers",
-    "special",
-)
-_NAMES = {
-    "integrate": "._integrate",
-    "valid_bodies": "._integrate",
-    "Renormalise": ".solvers",
-    "Rotation": "._algebra.rotation",
-    "Slerp": "._algebra.rotation",
-    "Stepper": "._stepper",
-    "StepperState": "._stepper",
-    "RigidBodyTerm": ".dynamics",
-    "vector_field": ".dynamics",
-    **dict.fromkeys(
-        (
-            "AbstractInertia",
-            "AbstractTorque",
-            "BodyTorque",
-            "ComponentState",
-            "Damping",
-            "GlobalTorque",
-            "Gravity",
-            "InertiaTensor",
-            "NoTorque",
-            "PrincipalMoments",
-            "ProportionalDamping",
-            "RigidBody",
-            "Sphere",
-            "State",
-            "SymmetricTop",
-            "TorqueFunction",
-            "TorqueSum",
-            "euler_equations",
-        ),
-        ".models",
-    ),
-}
-__all__ = ["__version__", *_SUBMODULES, *_NAMES]
-
-if TYPE_CHECKING:  # the same names, for static tools (type checkers, the API docs)
+# The public names, listed once: static tools (type checkers, the API docs) read these imports,
+# and ``_public_names`` reads them at run time for the lazy ``__getattr__``, ``__all__`` and
+# ``__dir__`` (the API page of the namespace is written from ``__all__`` too).
+if TYPE_CHECKING:
     from . import analysis as analysis
     from . import bench as bench
     from . import dynamics as dynamics
@@ -104,6 +55,31 @@ if TYPE_CHECKING:  # the same names, for static tools (type checkers, the API do
     from .models import TorqueSum as TorqueSum
     from .models import euler_equations as euler_equations
     from .solvers import Renormalise as Renormalise
+
+
+def _public_names() -> tuple[tuple[str, ...], dict[str, str]]:
+    """The subpackages and the names (name -> module) of the ``TYPE_CHECKING`` imports above.
+
+    Read from this file's text, one ``from M import X as X`` a line, so that importing spinax
+    imports none of them (no JAX) and not even ``ast``.
+    """
+    with open(__file__, encoding="utf-8") as source:
+        lines = source.read().splitlines()
+    start = lines.index("if TYPE_CHECKING:") + 1
+    submodules, names = [], {}
+    for line in lines[start:]:
+        if not line.startswith("    from "):
+            break
+        _, module, _, name, *_ = line.split()
+        if module == ".":
+            submodules.append(name)
+        else:
+            names[name] = module
+    return tuple(submodules), names
+
+
+_SUBMODULES, _NAMES = _public_names()
+__all__ = ["__version__", *_SUBMODULES, *_NAMES]
 
 
 def __getattr__(name: str):
