@@ -237,7 +237,7 @@ def slerp(q0: Quat, q1: Quat, s: ArrayLike) -> Quat:
     return multiply(q0, exp(scale(s, log(multiply(conjugate(q0), q1)))))
 
 
-def normalise(q: Quat) -> Quat:
+def normalize(q: Quat) -> Quat:
     """``q / |q|`` as ``q · (√s / s)``, ``s = q·q``: one square root and one division for four
     products.
 

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._scene import Scene, suffix_problem
+from ._scene import SimulationSpec, suffix_problem
 
 _FLAGS = {"path": "--out", "extxyz": "--extxyz", "vtk": "--vtk"}
 
@@ -59,7 +59,7 @@ def _problem(path: Path, key: str, from_scene: bool, roots: tuple[Path, ...]) ->
     return None
 
 
-def plan_outputs(scene: Scene, scene_file: Path | None, **flags: str | None) -> Outputs:
+def plan_outputs(scene: SimulationSpec, scene_file: Path | None, **flags: str | None) -> Outputs:
     """Every output of ``scene`` with the command line's ``path``/``extxyz``/``vtk`` flags,
     checked (suffix, directory, confinement) before any work; raises ``OutputError``."""
     roots = (Path.cwd().resolve(),)

@@ -60,8 +60,10 @@ class SceneError(ValueError):
 
 
 @dataclass(frozen=True)
-class Scene:
-    """A validated scene: numpy arrays and plain values, nothing built yet."""
+class SimulationSpec:
+    """A validated scene file (or benchmark scene) for ``spinax simulate``: what to integrate
+    and how, as numpy arrays and plain values, nothing built yet (not a ``spinax.scenes.Scene``,
+    a benchmark problem with a reference solution)."""
 
     name: str
     inertia: dict[str, np.ndarray]
@@ -309,7 +311,7 @@ def _initial(table: dict, inertia: dict, torque: dict) -> tuple[np.ndarray, np.n
     return q, np.broadcast_to(omega, (*batch, 3))
 
 
-def parse_scene(raw: dict[str, Any], default_name: str = "scene") -> Scene:
+def parse_scene(raw: dict[str, Any], default_name: str = "scene") -> SimulationSpec:
     """Validate a scene dict (from a file or built in); raises ``SceneError`` naming the field."""
     if not isinstance(raw, dict):
         raise SceneError("file", "the top level must be a table")
@@ -335,7 +337,7 @@ def parse_scene(raw: dict[str, Any], default_name: str = "scene") -> Scene:
     scene_name = raw.get("name", default_name)
     if not isinstance(scene_name, str) or not scene_name:
         raise SceneError("name", f"must be a string, got {shown(scene_name)}")
-    return Scene(
+    return SimulationSpec(
         name=scene_name,
         inertia=inertia,
         torque=torque,

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ._outputs import plan_outputs, write_outputs
-from ._scene import MAX_COUNT, Scene, SceneError, parse_scene, read_scene_file
+from ._scene import MAX_COUNT, SceneError, SimulationSpec, parse_scene, read_scene_file
 from ._work import estimate, progress_meter
 
 _NOT_WRITING = object()
@@ -24,7 +24,7 @@ _DIFFRAX_SOLVERS = ("Tsit5", "Dopri5", "Dopri8", "Bosh3", "Heun", "Midpoint", "R
 class Run:
     """A finished simulation: saved times, ``q (T, *batch, 4)``, ``ω (T, *batch, 3)``."""
 
-    scene: Scene
+    scene: SimulationSpec
     body: object
     t: np.ndarray
     q: np.ndarray
@@ -34,7 +34,7 @@ class Run:
     seconds: float
 
 
-def _inertia(scene: Scene):
+def _inertia(scene: SimulationSpec):
     import jax.numpy as jnp
 
     from .. import InertiaTensor, PrincipalMoments, Sphere, SymmetricTop
@@ -52,7 +52,7 @@ def _inertia(scene: Scene):
         raise SceneError("inertia", str(error)) from None
 
 
-def _torque(scene: Scene):
+def _torque(scene: SimulationSpec):
     import jax.numpy as jnp
 
     from .. import models
@@ -117,7 +117,7 @@ def _message(error: BaseException) -> str:
     return lines[0] if lines else type(error).__name__
 
 
-def simulate(scene: Scene, progress_meter=None) -> Run:
+def simulate(scene: SimulationSpec, progress_meter=None) -> Run:
     """Integrate ``scene`` at its saved times (float64); raises ``SceneError`` on bad input or
     a failed solve (``max_steps`` reached, non-finite values), with a one-line message."""
     import diffrax as dfx
@@ -174,13 +174,13 @@ def simulate(scene: Scene, progress_meter=None) -> Run:
     return Run(scene, body, scene.ts, q, omega, sol.stats["method"], steps, seconds)
 
 
-def _benchmark_scene(name: str) -> Scene:
+def _benchmark_scene(name: str) -> SimulationSpec:
     """A ``spinax.scenes`` benchmark scene: its body and state, 101 saved times over its span,
     the default solver (exact where a closed form exists)."""
     from .. import scenes
 
     made = scenes.scene(name)
-    return Scene(
+    return SimulationSpec(
         name=name.replace("_", "-"),
         inertia={},
         torque={},
@@ -208,7 +208,7 @@ def builtin_names() -> dict[str, str]:
     return names
 
 
-def _load(scene_or_file: str) -> tuple[Scene, Path | None]:
+def _load(scene_or_file: str) -> tuple[SimulationSpec, Path | None]:
     """The scene named ``scene_or_file`` (``heavy-top`` or ``heavy_top``) or read from that
     ``.toml``/``.json`` file, and the file (``None`` for a built-in scene)."""
     from .. import scenes

@@ -12,7 +12,7 @@ import importlib.util
 import math
 from dataclasses import dataclass
 
-from ._scene import Scene
+from ._scene import SimulationSpec
 
 STEP_LIMIT = 10**8  # fixed steps
 BODY_STEP_LIMIT = 10**9  # fixed steps × bodies
@@ -72,7 +72,7 @@ def _size(n: int) -> str:
     return f"{n} B"
 
 
-def estimate(scene: Scene, outputs) -> Work:
+def estimate(scene: SimulationSpec, outputs) -> Work:
     """The work of ``scene`` written to ``outputs`` (``_outputs.Outputs``)."""
     steps = None
     if scene.dt is not None:

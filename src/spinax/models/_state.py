@@ -80,4 +80,4 @@ class ComponentState(eqx.Module):
 
     def projected(self) -> "ComponentState":
         """``q ← q / |q|`` (``spinax.solvers.Renormalise``'s projection); a zero q becomes NaN."""
-        return ComponentState(_components.normalise(self.q), self.omega)
+        return ComponentState(_components.normalize(self.q), self.omega)

@@ -23,7 +23,7 @@ from .._components import (
     Torque,
     Vec,
     axpy,
-    normalise,
+    normalize,
     rotate,
     rotate_inverse,
     scale,
@@ -84,4 +84,4 @@ def ssprk3(
 
 def euler_quaternion_step(q: Quat, omega: Vec, h: Float[Array, ""]) -> Quat:
     """``normalize(q + h · ½ q ⊗ [0, ω^B])``: the forward-Euler quaternion update of DEM codes."""
-    return normalise(axpy(h / 2, times_pure(q, omega), q))
+    return normalize(axpy(h / 2, times_pure(q, omega), q))

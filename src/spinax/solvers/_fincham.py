@@ -3,7 +3,7 @@
 import diffrax as dfx
 import jax.numpy as jnp
 
-from .._components import axpy, normalise, times_pure
+from .._components import axpy, normalize, times_pure
 from ..models import ComponentState
 from ._base import AbstractRotationSolver, body_at, kick, restart_if_jumped, step_size
 from ._dem_common import (
@@ -85,7 +85,7 @@ def _fincham_step(terms, t0, t1, y0: ComponentState, args, solver_state, made_ju
     q_half = euler_quaternion_step(y0.q, omega_n, h / 2)
     momentum_half = kick(momentum_half, torque, offset + h / 2)
     omega_half = omega_from_momentum(inertia, q_half if midpoint else y0.q, momentum_half)
-    q1 = normalise(axpy(h / 2, times_pure(q_half, omega_half), y0.q))
+    q1 = normalize(axpy(h / 2, times_pure(q_half, omega_half), y0.q))
     omega1 = omega_from_momentum(inertia, q1, kick(momentum_half, torque, h / 2))
     y1 = ComponentState(q1, omega1)
     state = (momentum_half, jnp.asarray(h / 2, offset.dtype))

@@ -2,7 +2,7 @@
 
 import diffrax as dfx
 
-from .._components import axpy, normalise, times_pure
+from .._components import axpy, normalize, times_pure
 from ..models import ComponentState
 from ._base import AbstractRotationSolver, body_at, kick, step_size
 from ._dem_common import momentum_global, omega_from_momentum, torque_global
@@ -39,14 +39,14 @@ class Johnson(AbstractRotationSolver):
 
         def rate(q):
             # 2 q̇ = [0, ω^G] ⊗ q = q ⊗ [0, I⁻¹ R(q̂)ᵀ L^G] for a stage q off the unit sphere
-            return times_pure(q, omega_from_momentum(inertia, normalise(q), momentum))
+            return times_pure(q, omega_from_momentum(inertia, normalize(q), momentum))
 
         k1 = rate(y0.q)
         k2 = rate(axpy(h / 4, k1, y0.q))
         k3 = rate(axpy(h / 4, k2, y0.q))
         k4 = rate(axpy(h / 2, k3, y0.q))
         increment = tuple(a + 2 * b + 2 * c + d for a, b, c, d in zip(k1, k2, k3, k4, strict=True))
-        q1 = normalise(axpy(h / 12, increment, y0.q))
+        q1 = normalize(axpy(h / 12, increment, y0.q))
         t = body_at(terms, t1, args)[1]
         omega = omega_from_momentum(inertia, q1, momentum)
         momentum = kick(momentum, torque_global(body, t, q1, omega, args), h)

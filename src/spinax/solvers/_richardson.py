@@ -2,7 +2,7 @@
 
 import diffrax as dfx
 
-from .._components import normalise
+from .._components import normalize
 from ..models import ComponentState
 from ._base import AbstractRotationSolver, body_at, kick, restart_if_jumped, step_size
 from ._dem_common import (
@@ -56,7 +56,7 @@ class Richardson(AbstractRotationSolver):
         q_full = euler_quaternion_step(y0.q, omega0, h)
         q_half = euler_quaternion_step(y0.q, omega0, h / 2)
         q_half = euler_quaternion_step(q_half, omega(q_half), h / 2)
-        q1 = normalise(tuple(2 * a - b for a, b in zip(q_half, q_full, strict=True)))
+        q1 = normalize(tuple(2 * a - b for a, b in zip(q_half, q_full, strict=True)))
         torque1 = _torque_global(terms, t1, ComponentState(q1, omega(q1)), args)
         momentum = kick(momentum, torque1, h / 2)
         y1 = ComponentState(q1, omega_from_momentum(inertia, q1, momentum))
