@@ -12,6 +12,8 @@ from scipy import stats
 from scipy.spatial.transform import Rotation, Slerp
 
 from spinax import quaternion as Q
+from spinax._algebra.base.quaternion import _slerp  # the jitted cores, for their caches
+from spinax._algebra.conversions.quaternion_matrix import _to_matrix
 
 N = 1000
 RTOL, ATOL = 1e-12, 1e-14
@@ -389,6 +391,6 @@ def test_broadcasting_over_leading_axes(rng):
 def test_new_values_do_not_recompile(rng):
     q, p = unit_quaternions(rng, 5), unit_quaternions(rng, 5)
     Q.to_matrix(q), Q.slerp(q, p, 0.3), Q.multiply(q, p)
-    sizes = [Q._to_matrix._cache_size(), Q._slerp._cache_size(), Q.multiply._cache_size()]
+    sizes = [_to_matrix._cache_size(), _slerp._cache_size(), Q.multiply._cache_size()]
     Q.to_matrix(p), Q.slerp(p, q, 0.7), Q.multiply(p, q)
-    assert [Q._to_matrix._cache_size(), Q._slerp._cache_size(), Q.multiply._cache_size()] == sizes
+    assert [_to_matrix._cache_size(), _slerp._cache_size(), Q.multiply._cache_size()] == sizes

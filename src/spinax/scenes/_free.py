@@ -21,14 +21,7 @@ def free_asymmetric(n: int = 1, seed: int = 0) -> Scene:
     """
     body = RigidBody(PrincipalMoments(moments_batch(_MOMENTS, n)))
     state0 = random_state(n, seed, 2 * math.pi)
-    return Scene(
-        body=body,
-        state0=state0,
-        span=(0.0, 10.0),
-        reference=lambda t: exact.free_motion(body.inertia, state0, t),
-        needs=_TORQUE_FREE,
-        reference_error=1e-10,
-    )
+    return _torque_free(body, state0, 10.0, 1e-10)
 
 
 def dzhanibekov() -> Scene:
@@ -42,11 +35,16 @@ def dzhanibekov() -> Scene:
     moments = jnp.asarray(_MOMENTS)
     body = RigidBody(PrincipalMoments(moments))
     state0 = State(quaternion.identity(), jnp.asarray([0.0, 2.0, 0.01]) / moments)
+    return _torque_free(body, state0, 40.0, 1e-9)
+
+
+def _torque_free(body: RigidBody, state0: State, t1: float, reference_error: float) -> Scene:
+    """The scene of a free body on ``[0, t1]``, with the exact solution as its reference."""
     return Scene(
         body=body,
         state0=state0,
-        span=(0.0, 40.0),
+        span=(0.0, t1),
         reference=lambda t: exact.free_motion(body.inertia, state0, t),
         needs=_TORQUE_FREE,
-        reference_error=1e-9,
+        reference_error=reference_error,
     )
