@@ -28,6 +28,7 @@ Which imports count:
 """
 
 import ast
+import functools
 import itertools
 import pathlib
 
@@ -53,6 +54,11 @@ def _modules() -> dict[str, pathlib.Path]:
 
 
 MODULES = _modules()
+
+
+@functools.cache
+def _tree(name: str) -> ast.Module:
+    return ast.parse(MODULES[name].read_text(encoding="utf-8"), str(MODULES[name]))
 
 
 def _is_package(name: str) -> bool:
@@ -121,12 +127,12 @@ def _is_inside(importer: str, package: str) -> bool:
     return importer == package or importer.startswith(package + ".")
 
 
-def _graph() -> dict[str, set[str]]:
+@functools.cache
+def _graph() -> dict[str, frozenset[str]]:
     """Module -> the modules its import runs (module-level imports, and the packages above)."""
     graph: dict[str, set[str]] = {name: set() for name in MODULES}
-    for importer, path in MODULES.items():
-        tree = ast.parse(path.read_text(), str(path))
-        for node in _imports(tree, module_level_only=True):
+    for importer in MODULES:
+        for node in _imports(_tree(importer), module_level_only=True):
             for target in _targets(importer, node):
                 module = _module_of(target)
                 parts = module.split(".")
@@ -134,10 +140,10 @@ def _graph() -> dict[str, set[str]]:
                     ran = ".".join(parts[:depth])
                     if ran != importer and not _is_inside(importer, ran):
                         graph[importer].add(ran)
-    return graph
+    return {name: frozenset(edges) for name, edges in graph.items()}
 
 
-def _cycle(graph: dict[str, set[str]]) -> list[str] | None:
+def _cycle(graph: dict[str, frozenset[str]] | dict[str, set[str]]) -> list[str] | None:
     """One cycle of the graph as a list of modules (first repeated at the end), or ``None``."""
     state: dict[str, int] = {}  # 1 on the current path, 2 done
     path: list[str] = []
@@ -176,9 +182,8 @@ def _reach_ins() -> list[str]:
     """``importer (line): target`` for each import of a private module or name from outside
     the package that owns it."""
     bad = []
-    for importer, path in MODULES.items():
-        tree = ast.parse(path.read_text(), str(path))
-        for node in _imports(tree, module_level_only=False):
+    for importer in MODULES:
+        for node in _imports(_tree(importer), module_level_only=False):
             for target in _targets(importer, node):
                 owner = _owner(target)
                 if owner is None or owner == PACKAGE or _is_inside(importer, owner):
@@ -187,6 +192,33 @@ def _reach_ins() -> list[str]:
                 if owner not in excused:
                     bad.append(f"{importer} (line {node.lineno}): {target}")
     return sorted(set(bad))
+
+
+# The algebra's layers in order (spinax._algebra's docstring): a module imports only from its
+# own layer, the layers before it, and the shared top-level helper modules.
+ALGEBRA_LAYERS = ["base", "conversions", "derived", "rotation"]
+SHARED_HELPERS = {"spinax._components", "spinax._eigen", "spinax._math", "spinax._shapes"}
+
+
+def _algebra_layer(module: str) -> int | None:
+    parts = module.split(".")
+    if parts[:2] != [PACKAGE, "_algebra"] or len(parts) < 3:
+        return None
+    return ALGEBRA_LAYERS.index(parts[2])
+
+
+def test_the_algebra_imports_only_downwards():
+    """No file of the algebra imports a later layer, the public modules, or anything above."""
+    upward = []
+    for importer, imported in _graph().items():
+        layer = _algebra_layer(importer)
+        if layer is None:
+            continue
+        for module in imported - SHARED_HELPERS - {f"{PACKAGE}._algebra"}:
+            other = _algebra_layer(module)
+            if other is None or other > layer:
+                upward.append(f"{importer} -> {module}")
+    assert not upward, "the algebra imports upwards:\n" + "\n".join(sorted(upward))
 
 
 def test_the_package_is_found():
