@@ -9,7 +9,7 @@ from scipy.spatial.transform import Rotation
 
 import spinax
 from spinax.models import ComponentState
-from spinax.models._torque import split_damping
+from spinax.models import split_damping
 
 
 def test_euler_equations_equal_the_lecture_component_form(rng):

@@ -435,10 +435,10 @@ def test_damped_motion_at_zero_damping_is_the_free_motion(known):
 
 def test_damping_time_map_near_zero():
     """s(γ, t) = (1 − e^{−γt})/γ through expm1 and its series: value and ∂s/∂γ = −t²/2 at 0."""
-    from spinax.exact._motion import _one_minus_exp_ratio
+    from spinax._math import one_minus_exp_ratio
 
-    s = jax.jit(jax.vmap(lambda g, t: t * _one_minus_exp_ratio(g * t)))
-    ds = jax.jit(jax.vmap(jax.grad(lambda g, t: t * _one_minus_exp_ratio(g * t))))
+    s = jax.jit(jax.vmap(lambda g, t: t * one_minus_exp_ratio(g * t)))
+    ds = jax.jit(jax.vmap(jax.grad(lambda g, t: t * one_minus_exp_ratio(g * t))))
     gamma = np.array([0.0, 1e-12, 1e-6, 2e-5, 1e-3, 0.5, 50.0, -0.3])
     t = np.full_like(gamma, 2.0)
     np.testing.assert_allclose(
