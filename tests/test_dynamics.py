@@ -8,8 +8,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 import spinax
-from spinax.models import ComponentState
-from spinax.models import split_damping
+from spinax.models import ComponentState, split_damping
 
 
 def test_euler_equations_equal_the_lecture_component_form(rng):
