@@ -9,6 +9,7 @@ from ._fit import Diagnostics as Diagnostics
 from ._fit import FitResult as FitResult
 from ._fit import fit as fit
 from ._identifiability import Identifiability as Identifiability
+from ._identifiability import IdentifiabilityWarning as IdentifiabilityWarning
 from ._identifiability import default_threshold as default_threshold
 from ._identifiability import identifiability as identifiability
 from ._losses import Loss as Loss
@@ -30,6 +31,7 @@ __all__ = [
     "Diagnostics",
     "FitResult",
     "Identifiability",
+    "IdentifiabilityWarning",
     "Loss",
     "Model",
     "Observations",

@@ -21,7 +21,13 @@ from jax.flatten_util import ravel_pytree
 from jaxtyping import Array, Bool, Float, Int
 
 from ._data import Observations, bodies_leading
-from ._identifiability import Identifiability, _analyse, _reported_names, default_threshold
+from ._identifiability import (
+    Identifiability,
+    _analyse,
+    _reported_names,
+    default_threshold,
+    warn_if_deficient,
+)
 from ._levenberg_marquardt import levenberg_marquardt
 from ._losses import Loss, as_loss
 from ._model import Model, Simulation
@@ -223,8 +229,10 @@ def fit(
         polish_steps: its budget of Jacobian evaluations per stage.
         xtol: it stops when a step is below ``xtol (|θ|_∞ + xtol)`` (raw parameters);
             default 1e-12 in float64, 1e-5 in float32.
-        noise: orientation noise ``σ`` (rad per axis) for the standard errors; ``None``
-            estimates it from the residuals.
+        noise: ``σ`` of each residual component for the standard errors: the orientation
+            noise (rad per axis) where q is observed, the gyroscope's noise (rad/s) for ω
+            alone (with ``Loss.omega_weight`` 1, the default); ``None`` estimates it from the
+            residuals.
         solver, stepsize_controller, dt0, adjoint, max_steps: the simulation
             (``Simulation``); ``adjoint`` only affects the optimiser stage (``ForwardMode``
             default; the polish and the Fisher information always use forward mode).
@@ -234,7 +242,13 @@ def fit(
         ``FitResult(model, loss_history, diagnostics)``.
 
     Raises:
-        ValueError: if ``data`` is not ``Observations`` or the batch shapes differ.
+        ValueError: if ``data`` is not ``Observations`` or the batch shapes differ, a body has
+            fewer observed residual components (3 per observed orientation or ω) than free
+            parameters, or the gyroscope's bias is fitted without observed ω.
+
+    Warns:
+        IdentifiabilityWarning: where the data do not determine every fitted quantity beyond
+            the inertia's scale (constant or zero ω, an orientation from ω alone).
     """
     if not isinstance(data, Observations):
         raise ValueError(f"fit: data must be spinax.fit.Observations; got {type(data)}")
@@ -262,6 +276,17 @@ def fit(
     free, fixed = eqx.partition(model, model.free())
     if not jax.tree.leaves(free):
         raise ValueError("fit: the model has no free parameters (every fit_* flag is False)")
+    if model.fit_gyro_bias and data.omega is None:
+        raise ValueError("fit: fit_gyro_bias needs observed angular velocities (data.omega)")
+    parameters = ravel_pytree(free)[0].size // max(int(np.prod(data.batch_shape)), 1)
+    components = np.atleast_1d(np.asarray(data.components))
+    if np.any(components < parameters):
+        body = int(np.argmin(components))
+        raise ValueError(
+            f"fit: too few observations: {int(components[body])} observed residual components "
+            f"(3 per observed orientation or ω sample){f' in body {body}' if batched else ''} "
+            f"for {parameters} free parameters"
+        )
     per_body = bodies_leading(data)  # what the fit maps over: one body's (T, ...) each
     reference_trace = jnp.trace(model.inertia.tensor(), axis1=-2, axis2=-1)
 
@@ -280,13 +305,13 @@ def fit(
     if bar is not None:
         bar.close()
     shape = (0, *data.batch_shape)
-    loss_history = jnp.stack(history) if history else jnp.zeros(shape, data.q.dtype)
+    loss_history = jnp.stack(history) if history else jnp.zeros(shape, data.t.dtype)
 
     if polish and stages < 1:
         raise ValueError(f"fit: stages must be >= 1; got {stages}")
     if xtol is None:
-        xtol = 1e-12 if data.q.dtype == jnp.float64 else 1e-5
-    threshold = default_threshold(data.q.dtype)
+        xtol = 1e-12 if data.t.dtype == jnp.float64 else 1e-5
+    threshold = default_threshold(data.t.dtype)
     config = (stages if polish else 0, polish_steps, xtol, noise, threshold, threshold)
     free, initial, final, polish_count, converged, report = _finish(
         free, fixed, per_body, loss, simulation.forward(), reference_trace, config, batched
@@ -295,6 +320,7 @@ def fit(
     identifiability = Identifiability(
         names=_reported_names(single), noise_estimated=noise is None, **report
     )
+    warn_if_deficient(identifiability)
     if history:
         initial = loss_history[0]
     if not np.all(np.isfinite(np.asarray(final))):

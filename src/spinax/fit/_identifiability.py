@@ -16,6 +16,8 @@ the covariance is that of the estimate constrained to ``aᵀ δθ = 0``, ``a = �
 top-left block of ``[[F, a], [aᵀ, 0]]⁻¹`` (= ``B (BᵀFB)⁻¹ Bᵀ`` for a basis ``B`` of ``a⊥``).
 """
 
+import warnings
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -31,6 +33,34 @@ from ._parameterisation import AbstractInertiaParameterisation
 from ._residuals import over_bodies, residuals_and_jacobian
 
 _TENSOR_ENTRIES = ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))
+
+
+class IdentifiabilityWarning(UserWarning):
+    """The data do not determine every fitted quantity (beyond the inertia's scale, which
+    ``ratios_only`` reports): constant or zero ω, too short a record, or a parameter that the
+    observed channels cannot see. The standard errors of such a fit are not meaningful."""
+
+
+def warn_if_deficient(report: "Identifiability", stacklevel: int = 3) -> None:
+    """Warn (``IdentifiabilityWarning``) for the bodies whose Fisher information is rank
+    deficient beyond the scale; bodies whose Jacobian is not finite (a failed solve, reported
+    on its own) are left out."""
+    p = np.shape(report.singular_values)[-1]
+    rank = np.atleast_1d(np.asarray(report.rank))
+    missing = p - np.atleast_1d(np.asarray(report.ratios_only)).astype(int) - rank
+    finite = np.all(np.isfinite(np.asarray(report.singular_values)).reshape(rank.size, -1), -1)
+    bodies = np.flatnonzero((missing > 0) & finite)
+    if bodies.size:
+        warnings.warn(
+            f"spinax.fit: the data do not determine every fitted quantity (bodies "
+            f"{bodies.tolist()}: the Fisher information has rank {rank[bodies].tolist()} of {p}"
+            f"{', less the inertia scale' if bool(np.any(report.ratios_only)) else ''}); "
+            "constant or zero angular velocity carries no information about the inertia, and "
+            "angular velocity alone none about the orientation; their standard errors are not "
+            "meaningful",
+            IdentifiabilityWarning,
+            stacklevel=stacklevel,
+        )
 
 
 class Identifiability(eqx.Module):
@@ -114,7 +144,8 @@ def _inertia_names(inertia) -> list[str]:
 
 
 def _reported(model: Model):
-    """Quantities reported with standard errors: inertia, fitted torque fields, initial state."""
+    """Quantities reported with standard errors: inertia, fitted torque fields, initial state,
+    gyroscope bias."""
     free = model.free()
     parts = [_inertia_values(model.inertia)]
     torque = eqx.filter(model.torque, free.torque)
@@ -123,6 +154,8 @@ def _reported(model: Model):
         parts.append(model.omega0)
     if model.fit_initial_orientation:
         parts.append(model.dq0)
+    if model.fit_gyro_bias:
+        parts.append(model.gyro_bias)
     return jnp.concatenate([jnp.reshape(p, -1) for p in parts])
 
 
@@ -137,6 +170,8 @@ def _reported_names(model: Model) -> tuple[str, ...]:
         names += [f"omega0[{i}]" for i in range(3)]
     if model.fit_initial_orientation:
         names += [f"dq0[{i}]" for i in range(3)]
+    if model.fit_gyro_bias:
+        names += [f"gyro_bias[{i}]" for i in range(3)]
     return tuple(names)
 
 
@@ -209,7 +244,7 @@ def _analyse(theta, unravel, fixed, r, jac, data, noise, rtol, scale_tolerance, 
     balanced = jac / jnp.where(columns > 0, columns, 1)
     balanced_singular = jnp.linalg.svd(balanced, compute_uv=False)
     rank = jnp.sum(balanced_singular > rtol * balanced_singular[0])
-    count = jnp.sum(data.mask) * (r.shape[0] // data.mask.shape[-1])
+    count = data.components
     if noise is None:
         sigma = jnp.sqrt(jnp.sum(r * r) / jnp.maximum(count - rank, 1).astype(r.dtype))
     else:
@@ -275,7 +310,7 @@ def identifiability(
     """
     loss = as_loss(loss)
     simulation = Simulation() if simulation is None else simulation
-    threshold = default_threshold(data.q.dtype)
+    threshold = default_threshold(data.t.dtype)
     rtol = threshold if rtol is None else rtol
     scale_tolerance = threshold if scale_tolerance is None else scale_tolerance
     free, fixed = eqx.partition(model, model.free())
@@ -292,4 +327,6 @@ def identifiability(
         scale_tolerance,
         batched,
     )
-    return Identifiability(names=_reported_names(single), noise_estimated=noise is None, **out)
+    report = Identifiability(names=_reported_names(single), noise_estimated=noise is None, **out)
+    warn_if_deficient(report)
+    return report

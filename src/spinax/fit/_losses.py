@@ -86,11 +86,13 @@ def omega_residual(
 class Loss(eqx.Module):
     """The fitting loss: a weighted mean of squared residuals over the observations.
 
-    ``loss = Σ_i m_i w_i (|r_q,i|² + λ |ω_i − ω̂_i|²) / Σ_i m_i w_i``, with ``m`` the mask,
-    ``w`` the per-observation weights (``Observations`` zeroes them where masked) and
-    ``λ = omega_weight`` (the ω term only when ω is observed). For Gaussian noise of ``σ_q``
-    rad per axis on the orientation and ``σ_ω`` on ω, ``λ = (σ_q / σ_ω)²`` makes this the
-    negative log-likelihood up to constants.
+    ``loss = Σ_i w_i (m^q_i |r_q,i|² + λ m^ω_i |ω_i − ω̂_i|²) / Σ_i m_i w_i``, with ``m^q``,
+    ``m^ω`` the channel masks (``Observations.q_mask``, ``omega_mask``), ``m`` their union,
+    ``w`` the per-observation weights (``Observations`` zeroes them where nothing is observed)
+    and ``λ = omega_weight``; a channel that is not observed at all contributes no term, so
+    angular-velocity data alone give the ω residual alone. For Gaussian noise of ``σ_q`` rad
+    per axis on the orientation and ``σ_ω`` on ω, ``λ = (σ_q / σ_ω)²`` makes this the negative
+    log-likelihood up to constants (for ω alone, ``λ = 1`` keeps the residuals in rad/s).
 
     Attributes:
         orientation: ``"chordal"`` or ``"geodesic"`` (``orientation_residual``).
@@ -110,12 +112,16 @@ class Loss(eqx.Module):
             raise ValueError(f"Loss.omega_weight must be >= 0; got {self.omega_weight}")
 
     def residuals(self, q_hat, omega_hat, data) -> Float[Array, "T k"]:
-        """Weighted, masked residuals ``√(m w) r`` per observation, ``(T, 3)`` or ``(T, 6)``."""
-        parts = [orientation_residual(data.q, q_hat, self.orientation)]
+        """Weighted, masked residuals ``√(m w) r`` per observation: ``(T, 3)`` for one channel
+        (orientation or ω), ``(T, 6)`` for both; ``ω̂`` is what the gyroscope should read."""
+        parts = []
+        if data.q is not None:
+            r = orientation_residual(data.q, q_hat, self.orientation)
+            parts.append(jnp.where(data.q_mask, jnp.sqrt(data.weights), 0)[..., None] * r)
         if data.omega is not None:
-            parts.append(jnp.sqrt(self.omega_weight) * omega_residual(data.omega, omega_hat))
-        r = jnp.concatenate(parts, axis=-1)
-        return jnp.sqrt(data.weights)[..., None] * r
+            r = jnp.sqrt(self.omega_weight) * omega_residual(data.omega, omega_hat)
+            parts.append(jnp.where(data.omega_mask, jnp.sqrt(data.weights), 0)[..., None] * r)
+        return jnp.concatenate(parts, axis=-1)
 
     def __call__(self, q_hat, omega_hat, data) -> Float[Array, ""]:
         """The scalar loss of predictions ``q̂ (T, 4)``, ``ω̂ (T, 3)`` against ``data``."""

@@ -1,9 +1,13 @@
-"""The fittable model: a parameterised inertia, a torque law and an initial state.
+"""The fittable model: a parameterised inertia, a torque law, an initial state and the
+gyroscope's bias.
 
 Which parts move in a fit is stated by flags; everything else is held at its given value. The
 initial orientation is fitted as a rotation-vector correction ``δ`` of the guess,
 ``q0 = q0_guess ⊗ exp(δ)`` (three parameters, no unit-norm gauge), and the initial angular
-velocity directly.
+velocity directly. A gyroscope reads ``ω_measured = ω^B + b + noise`` with a constant body-frame
+bias ``b``: the rate-gyro model of E. J. Lefferts, F. L. Markley, M. D. Shuster, "Kalman
+filtering for spacecraft attitude estimation", J. Guidance 5(5), 417 (1982), whose bias drifts
+as a random walk; here it is held constant over the record.
 """
 
 from collections.abc import Callable
@@ -43,6 +47,9 @@ class Model(eqx.Module):
             e.g. ``lambda t: t.offset`` for a ``Gravity`` law.
         fit_initial_orientation: fit ``dq0``.
         fit_initial_omega: fit ``omega0``.
+        gyro_bias: the gyroscope's constant body-frame bias ``b`` (rad/s), ``(*batch, 3)``,
+            added to the predicted ω where observed ω is compared (not part of the motion).
+        fit_gyro_bias: fit ``gyro_bias`` (needs observed ω).
     """
 
     inertia: AbstractInertia
@@ -50,10 +57,12 @@ class Model(eqx.Module):
     q0: Float[Array, "*batch 4"]
     omega0: Float[Array, "*batch 3"]
     dq0: Float[Array, "*batch 3"]
+    gyro_bias: Float[Array, "*batch 3"]
     fit_inertia: bool = eqx.field(static=True)
     fit_torque: bool | Callable[[AbstractTorque], Any] = eqx.field(static=True)
     fit_initial_orientation: bool = eqx.field(static=True)
     fit_initial_omega: bool = eqx.field(static=True)
+    fit_gyro_bias: bool = eqx.field(static=True)
 
     def __init__(
         self,
@@ -67,6 +76,8 @@ class Model(eqx.Module):
         fit_initial_orientation: bool = False,
         fit_initial_omega: bool = False,
         dq0: Float[ArrayLike, "*batch 3"] | None = None,
+        gyro_bias: Float[ArrayLike, "*batch 3"] | None = None,
+        fit_gyro_bias: bool = False,
     ):
         if not isinstance(inertia, AbstractInertia):
             raise ValueError(f"Model.inertia must be an inertia model; got {type(inertia)}")
@@ -88,7 +99,18 @@ class Model(eqx.Module):
         self.fit_inertia = fit_inertia
         self.fit_torque = fit_torque
         self.fit_initial_orientation = fit_initial_orientation
+        self.gyro_bias = (
+            jnp.zeros_like(self.omega0)
+            if gyro_bias is None
+            else check_last_axis(gyro_bias, 3, "Model.gyro_bias")
+        )
+        if self.gyro_bias.shape != self.omega0.shape:
+            raise ValueError(
+                f"Model.gyro_bias must have shape {self.omega0.shape} (like omega0); got "
+                f"{self.gyro_bias.shape}"
+            )
         self.fit_initial_omega = fit_initial_omega
+        self.fit_gyro_bias = fit_gyro_bias
 
     @property
     def batch_shape(self) -> tuple[int, ...]:
@@ -110,6 +132,7 @@ class Model(eqx.Module):
             "torque": self.fit_torque is True,
             "dq0": self.fit_initial_orientation,
             "omega0": self.fit_initial_omega,
+            "gyro_bias": self.fit_gyro_bias,
         }
         spec = jax.tree_util.tree_map_with_path(
             lambda path, x: flags.get(path[0].name, False) and eqx.is_inexact_array(x), self

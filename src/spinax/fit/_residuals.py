@@ -12,16 +12,21 @@ from ._losses import Loss
 from ._model import Simulation, predict
 
 
+def _measured(free, fixed, data, simulation: Simulation):
+    """What one body's sensors should read: ``q̂`` and the gyroscope's ``ω̂ + b``."""
+    model = eqx.combine(free, fixed)
+    prediction = predict(model, data.t, simulation)
+    return prediction.q, prediction.omega + model.gyro_bias[None, :]
+
+
 def residuals(free, fixed, data, loss: Loss, simulation: Simulation):
     """Weighted residuals ``(T, k)`` of one body's predictions against its observations."""
-    prediction = predict(eqx.combine(free, fixed), data.t, simulation)
-    return loss.residuals(prediction.q, prediction.omega, data)
+    return loss.residuals(*_measured(free, fixed, data, simulation), data)
 
 
 def loss_value(free, fixed, data, loss: Loss, simulation: Simulation):
     """The scalar loss of one body."""
-    prediction = predict(eqx.combine(free, fixed), data.t, simulation)
-    return loss(prediction.q, prediction.omega, data)
+    return loss(*_measured(free, fixed, data, simulation), data)
 
 
 def loss_and_gradient(free, fixed, data, loss: Loss, simulation: Simulation):
