@@ -21,8 +21,7 @@ from _bad_trajectory_files import BAD_FILES
 import spinax
 from spinax.cli import _simulate, _work, main
 from spinax.cli._builtin import BUILTIN
-from spinax.fit.cli import _heartbeat
-from spinax.fit.cli import main as fit_main
+from spinax.cli._fit import _heartbeat
 from spinax.io import load_trajectory
 
 SRC = str(Path(spinax.__file__).parents[1])
@@ -39,6 +38,10 @@ def _scene(**changes):
         else:
             raw[table] = value
     return raw
+
+
+def fit_main(argv):
+    return main(["fit", *argv])
 
 
 def _one_line_failure(capsys, argv, *problems, status=1, run=main):

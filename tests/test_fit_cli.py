@@ -1,4 +1,5 @@
-"""``spinax fit`` command line (spinax.fit.cli.main): fit a file, report, plot, fail clearly."""
+"""The ``spinax fit`` command (``spinax.cli.main(["fit", ...])``): fit a file of orientations
+or of angular velocities alone, report what is identifiable, plot, fail clearly."""
 
 import re
 import sys
@@ -7,12 +8,18 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from spinax.cli._fit_args import MODEL_NAMES
-from spinax.fit import Model, PositiveMoments, Simulation, predict
-from spinax.fit.cli import MODELS, main
-from spinax.io import save_trajectory
+import spinax.fit
+from spinax.cli import main as spinax_main
+from spinax.cli._fit_args import MODELS
+from spinax.fit import AbstractInertiaParameterisation, Model, PositiveMoments, Simulation, predict
+from spinax.io import load_trajectory, save_trajectory
 
 MOMENTS = np.array([1.3, 2.1, 2.9])
+
+
+def main(argv):
+    """``spinax fit ARGV``, through the command's own entry point."""
+    return spinax_main(["fit", *argv])
 
 
 @pytest.fixture(scope="module")
@@ -71,17 +78,20 @@ def test_bad_file_and_bad_guess(tmp_path, trajectory, capsys):
     assert "spinax fit:" in capsys.readouterr().err
     assert main([str(trajectory), "--guess", "1,2"]) == 1
     assert "--guess needs three moments" in capsys.readouterr().err
-    with pytest.raises(SystemExit):
-        main([str(trajectory), "--model", "cube"])
+    assert main([str(trajectory), "--model", "cube"]) == 2
+    assert "invalid choice: 'cube'" in capsys.readouterr().err
 
 
-def test_the_light_parser_offers_exactly_the_models_the_fit_knows():
-    assert tuple(sorted(MODELS)) == MODEL_NAMES
+def test_every_model_the_parser_offers_is_a_parameterisation_of_spinax_fit():
+    for name, parameterisation in MODELS.items():
+        kind = getattr(spinax.fit, parameterisation)
+        assert issubclass(kind, AbstractInertiaParameterisation), name
+        np.testing.assert_allclose(kind.from_inertia(MOMENTS).tensor(), np.diag(MOMENTS))
 
 
 def _no_fit(monkeypatch):
     """Make the fit itself fail loudly: a test using this shows that no fit ran."""
-    import spinax.fit.cli as cli
+    import spinax.cli._fit as cli
 
     def refuse(*args, **kwargs):
         raise AssertionError("reached the fit")
@@ -96,10 +106,8 @@ def _no_fit(monkeypatch):
 def test_bad_numeric_options_are_usage_errors_without_traceback(
     trajectory, monkeypatch, capsys, option, value
 ):
-    from spinax.cli import main as spinax_main
-
     _no_fit(monkeypatch)
-    assert spinax_main(["fit", str(trajectory), option, value]) == 2
+    assert main([str(trajectory), option, value]) == 2
     err = capsys.readouterr().err
     assert "Traceback" not in err and f"argument {option}: must be" in err, err
 
@@ -119,7 +127,7 @@ def test_plot_destination_is_checked_before_the_fit(
 
 
 def test_any_failure_of_the_fit_is_one_line(trajectory, monkeypatch, capsys):
-    import spinax.fit.cli as cli
+    import spinax.cli._fit as cli
 
     def broken(*args, **kwargs):
         raise FloatingPointError("an unforeseen failure\nwith a second line")
@@ -130,3 +138,56 @@ def test_any_failure_of_the_fit_is_one_line(trajectory, monkeypatch, capsys):
     assert err == f"spinax fit: {trajectory}: FloatingPointError: an unforeseen failure\n"
     assert main([str(trajectory), "--guess", "a,b,c"]) == 1
     assert "--guess needs three moments" in capsys.readouterr().err
+
+
+@pytest.fixture(scope="module")
+def gyro_file(tmp_path_factory):
+    """A gyroscope's record, ``t, omega_x, omega_y, omega_z``: torque-free (1.3, 2.1, 2.9),
+    made by ``spinax.integrate``, 120 samples over 4 s."""
+    import diffrax as dfx
+
+    import spinax
+
+    t = np.linspace(0.0, 4.0, 120)
+    sol = spinax.integrate(
+        spinax.RigidBody(spinax.PrincipalMoments(MOMENTS)),
+        spinax.State(jnp.array([1.0, 0.0, 0.0, 0.0]), jnp.array([0.7, -1.2, 0.9])),
+        0.0,
+        4.0,
+        solver=dfx.Dopri8(),
+        saveat=dfx.SaveAt(ts=jnp.asarray(t)),
+        stepsize_controller=dfx.PIDController(rtol=1e-12, atol=1e-12),
+    )
+    path = tmp_path_factory.mktemp("fit_cli_gyro") / "gyro.csv"
+    rows = np.column_stack([t, np.asarray(sol.ys.omega)])
+    np.savetxt(path, rows, delimiter=",", header="t,omega_x,omega_y,omega_z", comments="")
+    return path
+
+
+def test_an_omega_only_file_reports_ratios_only_and_plots_omega(gyro_file, tmp_path, capsys):
+    plot = tmp_path / "omega.png"
+    argv = [str(gyro_file), "--guess", "1.6,1.9,2.6", "--steps", "0", "--quiet"]
+    assert main([*argv, "--omega-noise", "1e-3", "--plot", str(plot)]) == 0
+    out = capsys.readouterr().out
+    assert "120 observations (angular velocity only)" in out
+    values = dict(re.findall(r"^\s+(I\d)\s+=\s+(\S+) ± \S+$", out, flags=re.M))
+    fitted = np.array([float(values[k]) for k in ("I1", "I2", "I3")])
+    np.testing.assert_allclose(fitted / fitted.sum(), MOMENTS / MOMENTS.sum(), rtol=1e-7)
+    assert fitted.sum() == pytest.approx(6.1, rel=1e-9)  # the guess's trace, held
+    assert "rank 5 of 6" in out  # 3 moments + 3 initial ω, less the scale: no orientation
+    assert "dq0" not in out and "σ = 0.001 (as stated)" in out
+    assert "identifiable: the inertia's ratios only (I / tr I;" in out
+    assert "not observed: the orientation (angular velocity only)" in out
+    assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_an_omega_only_file_refuses_the_orientation_noise(gyro_file, monkeypatch, capsys):
+    assert sorted(load_trajectory(gyro_file)) == ["omega", "t"]  # no q: a gyroscope's record
+    _no_fit(monkeypatch)
+    assert main([str(gyro_file), "--noise", "0.5", "--quiet"]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "give their noise with --omega-noise" in err, err
+    partial = gyro_file.with_name("partial.csv")  # one quaternion column is not "no q"
+    partial.write_text("t,q0,omega_x,omega_y,omega_z\n0,1,0,0,1\n1,1,0,0,1\n")
+    assert main([str(partial), "--quiet"]) == 1
+    assert "quaternion columns must be named q0,q1,q2,q3" in capsys.readouterr().err

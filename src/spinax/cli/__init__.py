@@ -3,8 +3,8 @@
 Subcommands: ``demo`` (tumbling bodies, the intermediate-axis flip, charts and an accuracy
 table), ``simulate`` (a TOML/JSON scene file or a built-in scene to NPZ/CSV), ``lecture`` (the
 lecture's worked examples computed with spinax), ``bench`` (``spinax.bench``) and ``fit``
-(``spinax.fit.cli``). Each subcommand's module is imported only when it runs, so ``--help``
-stays fast.
+(``_fit``, its options in ``_fit_args``). Each subcommand's module is imported only when it
+runs, so ``--help`` stays fast.
 """
 
 import argparse
@@ -30,7 +30,7 @@ Compiled programs are kept in JAX's persistent cache ($XDG_CACHE_HOME/spinax/jax
 SPINAX_NO_CACHE=1 turns it off (bench never uses it: it measures compilation).
 """
 
-_DELEGATED = {"bench": ("spinax.bench", "main"), "fit": ("spinax.fit.cli", "main")}
+_DELEGATED = {"bench": ("spinax.bench", "main")}  # commands that parse their own options
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -147,8 +147,10 @@ def main(argv: list[str] | None = None) -> int:
     status: 0 on success, 1 on bad input (with a message on stderr), 2 on bad usage."""
     argv = sys.argv[1:] if argv is None else list(argv)
     no_cache = bool(argv) and argv[0] == "--no-cache"  # a top-level option, before COMMAND
+    if argv[no_cache:] and argv[no_cache] == "fit":
+        return _fit_command(argv[no_cache + 1 :], no_cache)
     if argv[no_cache:] and argv[no_cache] in _DELEGATED:
-        return _delegate(argv[no_cache], argv[no_cache + 1 :], no_cache)
+        return _delegate(argv[no_cache], argv[no_cache + 1 :])
     parser = _parser()
     try:
         args = parser.parse_args(argv)
@@ -182,24 +184,30 @@ def main(argv: list[str] | None = None) -> int:
     return run_lecture()
 
 
-def _delegate(command: str, argv: list[str], no_cache: bool = False) -> int:
-    """``spinax bench`` / ``spinax fit``: hand the rest of the line to their own ``main``
-    (``fit`` with the compilation cache unless ``no_cache``; ``bench`` measures compilation,
-    so it never uses the cache)."""
+# Not named _fit: importing the submodule _fit sets that attribute of this package.
+def _fit_command(argv: list[str], no_cache: bool) -> int:
+    """``spinax fit``: its options (``_fit_args``) answer ``--help`` and usage errors before
+    JAX is imported; then the fit (``_fit``), with the compilation cache unless ``no_cache``."""
+    from ._fit_args import parser
+
+    try:
+        args = parser().parse_args(argv)
+    except SystemExit as exit_:
+        return int(exit_.code or 0)
+    from ._cache import enable
+
+    enable(no_cache)
+    from ._fit import run_fit
+
+    return run_fit(args)
+
+
+def _delegate(command: str, argv: list[str]) -> int:
+    """``spinax bench``: hand the rest of the line to its own ``main`` (it measures
+    compilation, so it never uses the compilation cache)."""
     import importlib
 
     module_name, function = _DELEGATED[command]
-    if command == "fit":  # answer --help and usage errors before JAX is imported
-        from ._fit_args import parser
-
-        try:
-            parser().parse_args(argv)
-        except SystemExit as exit_:
-            return int(exit_.code or 0)
-    if command == "fit":
-        from ._cache import enable
-
-        enable(no_cache)
     try:
         module = importlib.import_module(module_name)
     except ImportError as error:

@@ -1,10 +1,12 @@
-"""The options of ``spinax fit``, apart from the fit itself so that ``spinax fit --help`` and
-usage errors answer without importing JAX."""
+"""The options of ``spinax fit``, written once and apart from the fit itself (``_fit``), so
+that ``spinax fit --help`` and usage errors answer without importing JAX."""
 
 import argparse
 import math
 
-MODEL_NAMES = ("physical", "principal", "tensor")  # spinax.fit.cli.MODELS, sorted
+MODELS = {"physical": "PhysicalMoments", "principal": "PositiveMoments", "tensor": "PhysicalTensor"}
+"""``--model`` names and the ``spinax.fit`` parameterisation each one fits (by its public name:
+this module imports no JAX)."""
 
 
 def _positive(text: str) -> float:
@@ -34,12 +36,14 @@ def parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="spinax fit",
         description="Fit an inertia model (and optionally a constant body torque) to a "
-        "trajectory file (CSV or NPZ: t, q0..q3 scalar first, optionally omega body frame).",
+        "trajectory file (CSV or NPZ: t, q0..q3 scalar first, optionally omega body frame), or "
+        "to a gyroscope's record (CSV: t, omega_x, omega_y, omega_z); the report says which "
+        "quantities the data determine (without a torque, the inertia's ratios only).",
     )
-    parser.add_argument("file", help="trajectory file (.csv or .npz)")
+    parser.add_argument("file", help="trajectory or angular-velocity file (.csv or .npz)")
     parser.add_argument(
         "--model",
-        choices=MODEL_NAMES,
+        choices=sorted(MODELS),
         default="principal",
         help="principal: positive principal moments; physical: moments obeying the triangle "
         "inequalities; tensor: full physically valid body-frame tensor (default principal)",
@@ -69,7 +73,14 @@ def parser() -> argparse.ArgumentParser:
         type=_positive,
         default=None,
         metavar="RAD_PER_S",
-        help="noise of measured omega; when given (with --noise) omega enters the loss",
+        help="noise of measured omega, rad/s: with orientations (and --noise) omega then "
+        "enters the loss; for angular velocity alone, the noise of the standard errors "
+        "(default: estimated from the residuals)",
+    )
+    parser.add_argument(
+        "--gyro-bias",
+        action="store_true",
+        help="also fit a constant body-frame bias of the measured omega",
     )
     parser.add_argument("--steps", type=_count, default=100, help="Adam steps before the polish")
     parser.add_argument(

@@ -134,7 +134,9 @@ def load_trajectory(path: str | os.PathLike) -> dict[str, np.ndarray]:
 
     Returns:
         ``{"t": (T,), "q": (T, 4) or (T, N, 4), "omega": same with 3}`` (``omega`` only if
-        present): time first, quaternions scalar first.
+        present): time first, quaternions scalar first. A CSV with angular velocities and no
+        quaternion columns (``t, omega_x, omega_y, omega_z``, a gyroscope's record) gives
+        ``{"t", "omega"}``.
 
     Raises:
         ValueError: one line naming the file and the problem: an unknown suffix, a file that
@@ -150,7 +152,8 @@ def load_trajectory(path: str | os.PathLike) -> dict[str, np.ndarray]:
     raw = path.read_bytes()
     try:
         out = _parse_npz(raw) if path.suffix == ".npz" else _parse_csv(raw)
-        _shaped(out["t"], out["q"], out.get("omega"))
+        if "q" in out:  # without q (a gyroscope's CSV) the columns fixed the shapes
+            _shaped(out["t"], out["q"], out.get("omega"))
     except ValueError as error:
         raise ValueError(f"{path}: {error}") from None
     except (MemoryError, RecursionError, ArithmeticError, LookupError) as error:  # a safety net
@@ -263,20 +266,22 @@ def _parse_csv(raw: bytes) -> dict[str, np.ndarray]:
     col = {n: values[:, i] for i, n in enumerate(names)}
     if "t" not in col:
         raise ValueError(f"no column 't' (columns {names})")
-    if all(c in col for c in _Q_COLUMNS):
-        q = np.stack([col[c] for c in _Q_COLUMNS], axis=-1)
-    elif all(c in col for c in _Q_XYZW_COLUMNS):
-        q = np.stack([col[c] for c in ("qw", "qx", "qy", "qz")], axis=-1)
-    else:
-        raise ValueError(
-            "quaternion columns must be named q0,q1,q2,q3 (scalar first) "
-            f"or qx,qy,qz,qw (scalar last); got {names}"
-        )
     present = [c for c in _OMEGA_COLUMNS if c in col]
     if present and len(present) < 3:
         missing = [c for c in _OMEGA_COLUMNS if c not in col]
         raise ValueError(f"columns {present} without {missing} (omega needs all three)")
     omega = np.stack([col[c] for c in _OMEGA_COLUMNS], axis=-1) if present else None
+    if all(c in col for c in _Q_COLUMNS):
+        q = np.stack([col[c] for c in _Q_COLUMNS], axis=-1)
+    elif all(c in col for c in _Q_XYZW_COLUMNS):
+        q = np.stack([col[c] for c in ("qw", "qx", "qy", "qz")], axis=-1)
+    elif omega is not None and not {*_Q_COLUMNS, *_Q_XYZW_COLUMNS} & set(col):
+        q = None  # a gyroscope's record: t, omega_x, omega_y, omega_z
+    else:
+        raise ValueError(
+            "quaternion columns must be named q0,q1,q2,q3 (scalar first) "
+            f"or qx,qy,qz,qw (scalar last); got {names}"
+        )
     t = col["t"]
     if "body" in col:
         if not np.all(np.isfinite(col["body"])):
@@ -292,9 +297,9 @@ def _parse_csv(raw: bytes) -> dict[str, np.ndarray]:
         if not np.all(t_all == t_all[0]):
             raise ValueError("bodies are sampled at different times")
         t = t_all[0]
-        q = np.moveaxis(q[order].reshape(n, steps, 4), 0, 1)
+        q = None if q is None else np.moveaxis(q[order].reshape(n, steps, 4), 0, 1)
         omega = None if omega is None else np.moveaxis(omega[order].reshape(n, steps, 3), 0, 1)
-    out = {"t": t, "q": q}
+    out = {"t": t} if q is None else {"t": t, "q": q}
     if omega is not None:
         out["omega"] = omega
     return out

@@ -1,12 +1,15 @@
 """``spinax fit FILE``: fit an inertia model (and a constant torque) to a recorded trajectory.
 
-Reads ``t, q0..q3`` (and optionally ``ω``) from CSV or NPZ (``spinax.io.load_trajectory``), fits
-the chosen inertia model together with the unknown initial state (orientation correction and
-angular velocity, started from the first sample and a finite difference or the first measured
-ω), prints the fitted parameters with standard errors and the identifiability report, and
-optionally plots observed against fitted quaternion components. A file it cannot read is one
-line on stderr naming the file and the problem, exit status 1; while it compiles and polishes
-(no progress bar) it prints a line every 15 s.
+Reads ``t, q0..q3`` and optionally ``ω`` from CSV or NPZ, or ``t, omega_x..omega_z`` alone (a
+gyroscope's record) from CSV (``spinax.io.load_trajectory``), fits the chosen inertia model
+together with the unknown initial state (orientation correction where orientations are
+observed, and angular velocity, started from the first sample and a finite difference or the
+first measured ω) and optionally the gyroscope's constant bias, prints the fitted parameters
+with standard errors, the identifiability report and which quantities the data determine, and
+optionally plots observed against fitted components. Options are parsed once, by
+``_fit_args.parser`` (``spinax.cli.main``), before this module and JAX are imported. A file it
+cannot read is one line on stderr naming the file and the problem, exit status 1; while it
+compiles and polishes (no progress bar) it prints a line every 15 s.
 """
 
 import contextlib
@@ -19,16 +22,13 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .. import fit as fitting
 from .. import quaternion
-from ..cli._fit_args import parser
+from ..fit import Loss, Model, Observations, fit, predict
 from ..models import BodyTorque, NoTorque
-from ._data import Observations
-from ._fit import fit
-from ._losses import Loss
-from ._model import Model, predict
-from ._parameterisation import PhysicalMoments, PhysicalTensor, PositiveMoments
+from ._fit_args import MODELS
 
-MODELS = {"principal": PositiveMoments, "physical": PhysicalMoments, "tensor": PhysicalTensor}
+IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])
 
 
 @contextlib.contextmanager
@@ -79,12 +79,14 @@ def _model(args, data: Observations, raw: dict) -> Model:
         )
     batch = data.batch_shape
     guess = np.broadcast_to(guess, (*batch, 3))
-    inertia = MODELS[args.model].from_inertia(jnp.asarray(guess))
-    q0 = np.asarray(data.q[0])
+    inertia = getattr(fitting, MODELS[args.model]).from_inertia(jnp.asarray(guess))
     if raw.get("omega") is not None:
         omega0 = np.asarray(raw["omega"])[0]
     else:
         omega0 = _initial_omega(np.asarray(data.t), np.asarray(data.q))
+    # Without observed orientations the initial one is neither known nor identifiable: any
+    # start serves (body-frame torques do not depend on it) and it is not fitted.
+    q0 = np.broadcast_to(IDENTITY, (*batch, 4)) if data.q is None else np.asarray(data.q[0])
     torque = BodyTorque(jnp.zeros((*batch, 3))) if args.torque == "body" else NoTorque()
     return Model(
         inertia,
@@ -92,31 +94,44 @@ def _model(args, data: Observations, raw: dict) -> Model:
         q0=q0,
         omega0=omega0,
         fit_torque=args.torque == "body",
-        fit_initial_orientation=True,
+        fit_initial_orientation=data.q is not None,
         fit_initial_omega=True,
+        fit_gyro_bias=args.gyro_bias,
     )
 
 
 def _plot(path: str, data: Observations, fitted: Model) -> None:
+    """Observed against fitted orientations or, without them, angular velocities (as the
+    gyroscope reads them, bias included), of body 0."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    def first(x):
+        return np.asarray(x[:, 0] if data.batch_shape else x)
+
     single = jax.tree.map(lambda x: x[0], fitted) if data.batch_shape else fitted
-    t = np.asarray(data.t[:, 0] if data.batch_shape else data.t)
-    observed = np.asarray(data.q[:, 0] if data.batch_shape else data.q)
-    predicted = np.array(predict(single, t).q)
-    # q and −q are one orientation: show the fitted curve in the observed hemisphere.
-    predicted *= np.sign(np.sum(observed * predicted, axis=-1, keepdims=True) + 1e-300)
-    figure, axes = plt.subplots(4, 1, sharex=True, figsize=(7, 7))
+    t = first(data.t)
+    prediction = predict(single, t)
+    if data.q is None:
+        observed = first(data.omega)
+        predicted = np.asarray(prediction.omega + single.gyro_bias[None, :])
+        labels, what = [f"omega_{x}" for x in "xyz"], "angular velocity"
+    else:
+        observed = first(data.q)
+        predicted = np.array(prediction.q)
+        # q and −q are one orientation: show the fitted curve in the observed hemisphere.
+        predicted *= np.sign(np.sum(observed * predicted, axis=-1, keepdims=True) + 1e-300)
+        labels, what = [f"q{k}" for k in range(4)], "orientation"
+    figure, axes = plt.subplots(len(labels), 1, sharex=True, figsize=(7, 7))
     for k, ax in enumerate(axes):
         ax.plot(t, observed[:, k], ".", markersize=3, label="observed")
         ax.plot(t, predicted[:, k], "-", linewidth=1, label="fitted")
-        ax.set_ylabel(f"q{k}")
+        ax.set_ylabel(labels[k])
     axes[0].legend(loc="upper right")
     axes[-1].set_xlabel("t")
-    title = "spinax fit: observed vs fitted orientation"
+    title = f"spinax fit: observed vs fitted {what}"
     axes[0].set_title(title + (" (body 0)" if data.batch_shape else ""))
     figure.tight_layout()
     figure.savefig(path, dpi=120)
@@ -160,11 +175,10 @@ def _one_line(file: str, error: BaseException) -> str:
     return f"spinax fit: {where}{problem}"
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Run ``spinax fit``; returns the exit status (0 success, 1 bad input, a missing plotter
-    or a bad ``--plot`` destination, each one line on stderr and never a traceback; 2 bad
-    usage)."""
-    args = parser().parse_args(argv)
+def run_fit(args) -> int:
+    """Run ``spinax fit`` with parsed options (``_fit_args.parser``); returns the exit status
+    (0 success, 1 bad input, a missing plotter or a bad ``--plot`` destination, each one line
+    on stderr and never a traceback)."""
     if args.plot is not None and (problem := _plot_problem(args.plot)) is not None:
         print(f"spinax fit: {problem}", file=sys.stderr)
         return 1
@@ -175,20 +189,60 @@ def main(argv: list[str] | None = None) -> int:
         return 1
 
 
-def _fit_file(args) -> int:
-    """Read, fit, report and plot; raises on bad input (``main`` prints it as one line)."""
-    jax.config.update("jax_enable_x64", True)
-    from ..io import load_trajectory
-
-    raw = load_trajectory(args.file)  # time first, as Observations takes it
-    omega = raw.get("omega") if args.omega_noise is not None else None
-    bodies = raw["q"].shape[1] if raw["q"].ndim == 3 else None
-    data = Observations(raw["t"], raw["q"], omega, bodies=bodies)
-    model = _model(args, data, raw)
+def _data(args, raw: dict) -> tuple[Observations, Loss, float | None]:
+    """The observations, the loss and the noise ``σ`` of the standard errors: ω alone when
+    the file has no orientations (σ in rad/s), otherwise q, with ω where ``--omega-noise``
+    says how noisy it is (σ in rad, ω weighted by ``(σ_q / σ_ω)²``)."""
+    q, omega = raw.get("q"), raw.get("omega")
+    lead = omega if q is None else q
+    bodies = lead.shape[1] if lead.ndim == 3 else None
+    if q is None:
+        if args.noise is not None:
+            raise ValueError(
+                "--noise is the orientation noise, and this file holds angular velocities "
+                "only: give their noise with --omega-noise (rad/s)"
+            )
+        return Observations(raw["t"], omega=omega, bodies=bodies), Loss(), args.omega_noise
+    if args.omega_noise is None:
+        omega = None
     noise = None if args.noise is None else float(np.deg2rad(args.noise))
     loss = Loss()
     if omega is not None and noise is not None:
         loss = Loss(omega_weight=float((noise / args.omega_noise) ** 2))
+    return Observations(raw["t"], q, omega, bodies=bodies), loss, noise
+
+
+def _identifiable(report, index, data: Observations) -> str:
+    """One line: which of the fitted quantities these data determine."""
+
+    def pick(x):
+        return np.asarray(x) if index is None else np.asarray(x)[index]
+
+    if bool(pick(report.ratios_only)):
+        inertia = (
+            "the inertia's ratios only (I / tr I; its scale is not identifiable without a "
+            f"known torque, so tr(I) is held at {float(pick(report.trace)):.6g})"
+        )
+        if bool(pick(report.scale_includes_torque)):
+            inertia += ", and the torque up to the same scale"
+    else:
+        inertia = "the full inertia"
+    others = [n.split("[")[0] for n in report.names if not n.startswith("I")]
+    parts = [inertia, *dict.fromkeys(others)]
+    line = "  identifiable: " + "; ".join(parts)
+    if data.q is None:
+        line += "; not observed: the orientation (angular velocity only)"
+    return line
+
+
+def _fit_file(args) -> int:
+    """Read, fit, report and plot; raises on bad input (``run_fit`` prints it as one line)."""
+    jax.config.update("jax_enable_x64", True)
+    from ..io import load_trajectory
+
+    raw = load_trajectory(args.file)  # time first, as Observations takes it
+    data, loss, noise = _data(args, raw)
+    model = _model(args, data, raw)
     if not args.quiet:
         bodies = int(np.prod(data.batch_shape))
         print(
@@ -202,9 +256,12 @@ def _fit_file(args) -> int:
 
     diagnostics = result.diagnostics
     n = int(np.prod(data.batch_shape))
+    observed = "angular velocity only" if data.q is None else "orientations"
+    if data.q is not None and data.omega is not None:
+        observed += " and angular velocity"
     print(
-        f"spinax fit: {args.file}: {data.t.shape[0]} observations, model {args.model}, "
-        f"torque {args.torque}"
+        f"spinax fit: {args.file}: {data.t.shape[0]} observations ({observed}), model "
+        f"{args.model}, torque {args.torque}"
     )
     for i in range(n):
         index = i if data.batch_shape else None
@@ -213,17 +270,15 @@ def _fit_file(args) -> int:
             return np.asarray(x) if index is None else np.asarray(x)[index]
 
         status = "converged" if bool(pick(diagnostics.polish_converged)) else "not converged"
+        unit = "rad/s" if data.q is None else "rad"
         print(
             f"body {i}: loss {float(pick(diagnostics.loss)):.4g} "
-            f"(rms {np.sqrt(float(pick(diagnostics.loss))):.3g} rad), "
+            f"(rms {np.sqrt(float(pick(diagnostics.loss))):.3g} {unit}), "
             f"Levenberg-Marquardt {int(pick(diagnostics.polish_steps))} steps, {status}"
         )
         print(diagnostics.identifiability.summary(index))
+        print(_identifiable(diagnostics.identifiability, index, data))
     if args.plot is not None:
         _plot(args.plot, data, result.model)
         print(f"plot written to {args.plot}")
     return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())
