@@ -14,10 +14,11 @@ from nbclient import NotebookClient
 NOTEBOOKS = sorted((Path(__file__).parents[1] / "notebooks").glob("*.ipynb"))
 
 
-def test_the_seven_notebooks_exist():
+def test_the_eight_notebooks_exist():
     assert [p.stem for p in NOTEBOOKS] == [
         "dem_loop",
         "gimbal_lock",
+        "identify_from_gyro",
         "identify_inertia",
         "lecture_examples",
         "quickstart",
@@ -40,7 +41,7 @@ def test_notebook_is_stored_executed(path):
 
 
 # Re-running a notebook costs 12–18 s of compilation: the default tier re-runs the two a new
-# user meets first; the other five (stored executed, checked above) re-run in the slow tier.
+# user meets first; the other six (stored executed, checked above) re-run in the slow tier.
 FIRST = {"quickstart", "lecture_examples"}
 
 
