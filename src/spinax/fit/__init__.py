@@ -5,6 +5,10 @@ state) to match ``Observations``; ``identifiability`` reports what the data dete
 """
 
 from ._data import Observations as Observations
+from ._excitation import BoundedFourierTorque as BoundedFourierTorque
+from ._excitation import ExcitationDesign as ExcitationDesign
+from ._excitation import design_excitation as design_excitation
+from ._excitation import fisher_information as fisher_information
 from ._fit import Diagnostics as Diagnostics
 from ._fit import FitResult as FitResult
 from ._fit import fit as fit
@@ -28,7 +32,9 @@ from ._parameterisation import PositiveMoments as PositiveMoments
 
 __all__ = [
     "AbstractInertiaParameterisation",
+    "BoundedFourierTorque",
     "Diagnostics",
+    "ExcitationDesign",
     "FitResult",
     "Identifiability",
     "IdentifiabilityWarning",
@@ -42,6 +48,8 @@ __all__ = [
     "chordal_distance_squared",
     "default_controller",
     "default_threshold",
+    "design_excitation",
+    "fisher_information",
     "fit",
     "geodesic_angle_squared",
     "identifiability",
