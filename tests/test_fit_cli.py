@@ -167,16 +167,19 @@ def gyro_file(tmp_path_factory):
 def test_an_omega_only_file_reports_ratios_only_and_plots_omega(gyro_file, tmp_path, capsys):
     plot = tmp_path / "omega.png"
     argv = [str(gyro_file), "--guess", "1.6,1.9,2.6", "--steps", "0", "--quiet"]
-    assert main([*argv, "--omega-noise", "1e-3", "--plot", str(plot)]) == 0
+    assert main([*argv, "--omega-noise", "1e-3", "--gyro-bias", "--plot", str(plot)]) == 0
     out = capsys.readouterr().out
     assert "120 observations (angular velocity only)" in out
     values = dict(re.findall(r"^\s+(I\d)\s+=\s+(\S+) ± \S+$", out, flags=re.M))
     fitted = np.array([float(values[k]) for k in ("I1", "I2", "I3")])
     np.testing.assert_allclose(fitted / fitted.sum(), MOMENTS / MOMENTS.sum(), rtol=1e-7)
     assert fitted.sum() == pytest.approx(6.1, rel=1e-9)  # the guess's trace, held
-    assert "rank 5 of 6" in out  # 3 moments + 3 initial ω, less the scale: no orientation
-    assert "dq0" not in out and "σ = 0.001 (as stated)" in out
+    # 3 moments + 3 initial ω + 3 bias, less the scale; no orientation (not observed).
+    assert "rank 8 of 9" in out and "dq0" not in out and "σ = 0.001 (as stated)" in out
+    bias = re.findall(r"^\s+gyro_bias\[\d\]\s+=\s+(\S+) ± \S+$", out, flags=re.M)
+    np.testing.assert_allclose(np.array(bias, float), 0, atol=1e-8)  # the record has none
     assert "identifiable: the inertia's ratios only (I / tr I;" in out
+    assert "; omega0; gyro_bias; not observed" in out
     assert "not observed: the orientation (angular velocity only)" in out
     assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 

@@ -29,7 +29,7 @@ class Chirp(eqx.Module):
 
     def __call__(self, t, state, args=None):
         sweep = 2 * jnp.pi * (0.05 * t + 0.95 * t**2 / (2 * 5.0))
-        return AMPLITUDE * jnp.sin(sweep + 2 * jnp.pi * jnp.arange(3) / 3)
+        return AMPLITUDE * jnp.sin(sweep + 2 * jnp.pi * jnp.arange(3.0) / 3)
 
 
 def _profile():

@@ -66,7 +66,7 @@ class ExcitationDesign(eqx.Module):
     standard_errors: Float[Array, " k"]
 
 
-def _gyro_record(model: Model, t) -> Observations:
+def _gyro_record(t) -> Observations:
     """A placeholder record of ω at ``t`` (its values do not enter ``J``)."""
     return Observations(t, omega=np.zeros((np.shape(t)[0], 3), np.asarray(t).dtype))
 
@@ -87,7 +87,7 @@ def fisher_information(
     simulation = (Simulation() if simulation is None else simulation).forward()
     free, fixed = eqx.partition(model, model.free())
     theta, unravel = ravel_pytree(free)
-    data = _gyro_record(model, t)
+    data = _gyro_record(t)
     _, jac = residuals_and_jacobian(unravel, fixed, data, Loss(), simulation)(theta)
     return jac.T @ jac / noise**2
 
@@ -143,7 +143,7 @@ def design_excitation(
     """
     simulation = (Simulation() if simulation is None else simulation).forward()
     optimizer = optax.adam(0.05) if optimizer is None else optimizer
-    data = _gyro_record(model, t)
+    data = _gyro_record(t)
     coefficients = profile.coefficients
     with jax.numpy_dtype_promotion("standard"):
         opt_state = optimizer.init(coefficients)

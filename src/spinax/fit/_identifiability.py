@@ -1,11 +1,12 @@
 """What the data determine: Fisher information, rank, scale degeneracy and standard errors.
 
-For residuals ``r(θ)`` (``Loss.residuals``, radians) of observations with Gaussian noise of
-``σ`` per component, the Fisher information about the free parameters ``θ`` is the
-Gauss-Newton matrix ``F = JᵀJ / σ²`` with ``J = ∂r/∂θ`` (``jax.jacfwd``), and the asymptotic
-covariance of the least-squares estimate is ``F⁻¹`` (e.g. Seber & Wild, *Nonlinear
-Regression*, Wiley 1989, §2.1). Standard errors of derived quantities ``g(θ)`` (moments, tensor
-entries, torques) follow by the delta method, ``G F⁻¹ Gᵀ`` with ``G = ∂g/∂θ``.
+For residuals ``r(θ)`` (``Loss.residuals``: radians for orientations, rad/s for a gyroscope's
+ω) of observations with Gaussian noise of ``σ`` per component, the Fisher information about the
+free parameters ``θ`` is the Gauss-Newton matrix ``F = JᵀJ / σ²`` with ``J = ∂r/∂θ``
+(``jax.jacfwd``), and the asymptotic covariance of the least-squares estimate is ``F⁻¹`` (e.g.
+Seber & Wild, *Nonlinear Regression*, Wiley 1989, §2.1). Standard errors of derived quantities
+``g(θ)`` (moments, tensor entries, torques) follow by the delta method, ``G F⁻¹ Gᵀ`` with
+``G = ∂g/∂θ``.
 
 Torque-free motion does not see the scale of the inertia: ``I → cI`` leaves
 ``ω̇ = −I⁻¹(ω × Iω)`` unchanged, so ``J v = 0`` along the scale direction ``v = ∂θ/∂log c`` and
@@ -53,8 +54,8 @@ def warn_if_deficient(report: "Identifiability", stacklevel: int = 3) -> None:
     if bodies.size:
         warnings.warn(
             f"spinax.fit: the data do not determine every fitted quantity (bodies "
-            f"{bodies.tolist()}: the Fisher information has rank {rank[bodies].tolist()} of {p}"
-            f"{', less the inertia scale' if bool(np.any(report.ratios_only)) else ''}); "
+            f"{bodies.tolist()}: the Fisher information of their {p} free parameters has rank "
+            f"{rank[bodies].tolist()}, beyond the inertia's scale where that is unidentifiable); "
             "constant or zero angular velocity carries no information about the inertia, and "
             "angular velocity alone none about the orientation; their standard errors are not "
             "meaningful",
