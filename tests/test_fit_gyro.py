@@ -7,6 +7,7 @@ Dopri8 at the sample spacing. To compile the fit once, every scene is one body o
 batch (each body its own parameters and its own noise seed), and the tests read its rows.
 """
 
+import re
 import warnings
 
 import diffrax as dfx
@@ -118,7 +119,12 @@ def test_a_tilted_tensor_from_omega_alone_is_ratios_only_to_1e_8(gyro):
     np.testing.assert_allclose(report.trace[0], np.trace(gyro["guess"][0]), rtol=1e-12)
     fitted = np.asarray(gyro["result"].model.inertia.tensor())[0]
     np.testing.assert_allclose(fitted / np.trace(fitted), TENSOR / np.trace(TENSOR), atol=1e-8)
-    assert "only the ratios of the inertia are identifiable" in gyro["result"].summary(0)
+    summary = gyro["result"].summary(0)
+    assert "only the ratios of the inertia are identifiable" in summary
+    # The report gives the normalised tensor with its standard errors.
+    shown = dict(re.findall(r"^\s+(I\d\d)/tr\(I\)\s+=\s+(\S+) ± \S+$", summary, flags=re.M))
+    normalised = TENSOR / np.trace(TENSOR)
+    np.testing.assert_allclose([float(shown[n]) for n in ENTRIES], normalised[UPPER], rtol=1e-7)
 
 
 def test_a_known_torque_fixes_the_full_tensor(gyro):

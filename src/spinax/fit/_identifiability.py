@@ -34,6 +34,7 @@ from ._parameterisation import AbstractInertiaParameterisation
 from ._residuals import over_bodies, residuals_and_jacobian
 
 _TENSOR_ENTRIES = ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))
+_INERTIA_NAMES = {"I1", "I2", "I3"} | {f"I{i + 1}{j + 1}" for i, j in _TENSOR_ENTRIES}
 
 
 class IdentifiabilityWarning(UserWarning):
@@ -117,8 +118,15 @@ class Identifiability(eqx.Module):
             lines.append(
                 "  only the ratios of the inertia are identifiable (scaling "
                 f"{what} leaves the motion unchanged); convention: tr(I) held at "
-                f"{float(pick(self.trace)):.8g}"
+                f"{float(pick(self.trace)):.8g}; the normalised inertia I / tr(I):"
             )
+            trace = float(pick(self.trace))
+            rows = zip(self.names, values, errors, strict=True)
+            lines += [
+                f"  {n + '/tr(I)':<16s} = {v / trace: .8g} ± {e / trace:.2g}"
+                for n, v, e in rows
+                if n in _INERTIA_NAMES
+            ]
         if int(pick(self.rank)) < p - int(bool(pick(self.ratios_only))):
             lines.append(
                 "  warning: the Fisher information is rank deficient beyond the scale; "
