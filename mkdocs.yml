@@ -91,6 +91,7 @@ nav:
       - The tennis racket: notebooks/tennis_racket.ipynb
       - Work and precision: notebooks/work_precision.ipynb
       - Identifying inertia: notebooks/identify_inertia.ipynb
+      - Identifying inertia from a gyroscope: notebooks/identify_from_gyro.ipynb
       - Rotation inside your own loop: notebooks/dem_loop.ipynb
   - Benchmarks:
       - Speed and accuracy: benchmarks.md

@@ -38,8 +38,6 @@ SRC = pathlib.Path(__file__).resolve().parent.parent / "src"
 PACKAGE = "spinax"
 # importer package -> the package whose private modules it may import (see the docstring)
 FRIENDS = {"spinax.exact": "spinax.special"}
-# The fit command's parser is moving into cli/ (issue 27); this entry goes with fit/cli.py.
-MOVING = {"spinax.fit.cli": "spinax.cli"}
 
 
 def _modules() -> dict[str, pathlib.Path]:
@@ -188,7 +186,7 @@ def _reach_ins() -> list[str]:
                 owner = _owner(target)
                 if owner is None or owner == PACKAGE or _is_inside(importer, owner):
                     continue
-                excused = {v for k, v in {**FRIENDS, **MOVING}.items() if _is_inside(importer, k)}
+                excused = {v for k, v in FRIENDS.items() if _is_inside(importer, k)}
                 if owner not in excused:
                     bad.append(f"{importer} (line {node.lineno}): {target}")
     return sorted(set(bad))
