@@ -7,7 +7,7 @@ out of adaptive step-size control, so no other body's result changes.
 
 A state is valid when ``q`` and ``ω`` are finite and ``q`` is a unit quaternion to
 ``UNIT_TOLERANCE``; times are valid when finite, with ``dt0`` nonzero and of the sign of
-``t1 − t0``; parameters and states must be float32 or float64.
+``t1 − t0``; parameters and states must be float32 or float64, all of one dtype.
 """
 
 import contextlib
@@ -38,7 +38,9 @@ def checked_inputs(
 
     Raises:
         ValueError: a dtype other than float32/float64 in ``body`` (``State`` checks its own
-            at construction, models theirs, but a torque law may hold any array); a concrete time
+            at construction, models theirs, but a torque law may hold any array); dtypes that
+            differ between ``state0.q``, ``state0.omega`` and the body (``check_one_dtype``),
+            not promoted; a concrete time
             that is NaN or infinite, a span ``t1 − t0`` that overflows, a zero ``dt0`` or one
             whose sign is not that of ``t1 − t0``; a concrete ``state0`` with an invalid body
             (see ``state_problems``). Batch shapes are checked when the run's trace fails
@@ -48,6 +50,7 @@ def checked_inputs(
         ``state0``, with the invalid bodies' ``q`` and ``ω`` set to NaN where they are traced.
     """
     check_body_dtypes(body)
+    check_one_dtype(body, state0)
     check_times(t0, t1, dt0)
     return checked_state(state0)
 
@@ -57,6 +60,33 @@ def check_body_dtypes(body: RigidBody) -> None:
     for leaf in jtu.tree_leaves(body):
         if eqx.is_inexact_array(leaf):
             check_float_dtype(leaf, "body parameters")
+
+
+def check_one_dtype(body: RigidBody, state: State, name: str = "state0") -> None:
+    """``ValueError`` unless ``state.q``, ``state.omega`` and every floating array of ``body``
+    share one dtype, naming the arrays of each dtype.
+
+    Refused rather than promoted: JAX's default promotion would step a float32 body with a
+    float64 state in float64 (or the reverse, and return ``q`` and ``ω`` of different dtypes),
+    silently either way. Weakly typed scalars (``jnp.asarray(0.5)``) take the state's dtype
+    and do not count.
+    """
+    arrays = {f"{name}.q": state.q, f"{name}.omega": state.omega}
+    arrays.update(
+        (f"body{jtu.keystr(path)}", leaf)
+        for path, leaf in jtu.tree_leaves_with_path(body)
+        if eqx.is_inexact_array(leaf) and not getattr(leaf, "weak_type", False)
+    )
+    by_dtype: dict[str, list[str]] = {}
+    for where, x in arrays.items():
+        by_dtype.setdefault(str(x.dtype), []).append(where)
+    if len(by_dtype) > 1:
+        found = "; ".join(f"{dtype}: {', '.join(names)}" for dtype, names in by_dtype.items())
+        raise ValueError(
+            f"the body and {name} must have one floating dtype; got {found}. Cast them to one "
+            "(e.g. jax.tree.map(lambda x: x.astype(jnp.float32), (body, state0)), or "
+            "eqx.tree_at on the odd arrays)"
+        )
 
 
 def checked_state(state: State, name: str = "state0") -> State:

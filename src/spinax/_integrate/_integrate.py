@@ -15,6 +15,14 @@ from ..dynamics import imex_terms
 from ..models import RigidBody, State
 from ..solvers import Renormalise
 from ._checks import batch_errors_named, checked_inputs
+from ._clock import (
+    MAX_FLOAT32_STEPS,
+    CountedClock,
+    CountedSteps,
+    counted_saveat,
+    counted_terms,
+    physical_times,
+)
 from ._exact_path import exact_method, exact_solution
 from ._norms import per_body_control
 from ._representations import (
@@ -113,7 +121,7 @@ def integrate(
     times = _as_times(t0, t1, dt0, state0.omega.dtype)
     state0 = checked_inputs(body, state0, *times)
     if max_steps == "auto":
-        max_steps = _fixed_step_count(t0, t1, dt0, stepsize_controller)
+        max_steps = _fixed_step_count(t0, t1, dt0, stepsize_controller, state0.omega.dtype)
     method = exact_method(body, saveat) if _may_be_exact(solver, rep) else None
     if method is not None:
         with batch_errors_named(body, state0, times[0], args, stepped=False):
@@ -123,11 +131,13 @@ def integrate(
         _default_controller(stepsize_controller, times[2], state0.omega.dtype),
         len(state0.batch_shape),
     )
+    # float32 fixed steps run on the counted clock (``_clock``); float64 ones on diffrax's own
+    counted = state0.omega.dtype == jnp.float32 and isinstance(controller, dfx.ConstantStepSize)
     # diffrax's in-graph error check (``eqx.error_if``) routes the outputs through a host
     # callback on one device, which gathers a batch sharded over several devices: for such
     # concrete inputs, solve with throw=False and raise from the concrete result instead.
     throw_in_graph = throw and not _sharded((body, state0))
-    run = (solver, saveat, controller, adjoint, max_steps, progress_meter, rep, args)
+    run = (solver, saveat, controller, adjoint, max_steps, progress_meter, rep, args, counted)
     try:
         with batch_errors_named(body, state0, times[0], args):
             sol = _step(body, state0, *times, *run, throw_in_graph)
@@ -184,7 +194,7 @@ def _exact(body, state0, t0, t1, saveat, args, method) -> dfx.Solution:
     return exact_solution(body, state0, t0, t1, saveat, args, method)
 
 
-def _fixed_step_count(t0, t1, dt0, controller) -> int:
+def _fixed_step_count(t0, t1, dt0, controller, dtype=jnp.float64) -> int:
     """``max_steps`` for ``"auto"``: at least the number of fixed steps (plus one for rounding)
     when the step is fixed and the times are concrete numbers, else diffrax's usual 4096.
 
@@ -193,7 +203,9 @@ def _fixed_step_count(t0, t1, dt0, controller) -> int:
 
     Raises:
         ValueError: naming ``dt0``, ``t0`` and ``t1`` when the count passes ``MAX_FIXED_STEPS``
-            (diffrax counts steps in int32 arrays; Python would raise ``OverflowError``).
+            (diffrax counts steps in int32 arrays; Python would raise ``OverflowError``), or
+            in float32 ``MAX_FLOAT32_STEPS`` (2²⁴: the counted clock's integers are exact up to
+            there; ``_clock``).
     """
     fixed = controller is None or isinstance(controller, dfx.ConstantStepSize)
     try:
@@ -203,10 +215,13 @@ def _fixed_step_count(t0, t1, dt0, controller) -> int:
     if not fixed or not (math.isfinite(span) and math.isfinite(step)) or step == 0:
         return 4096
     count = abs(span / step) * (1 + 1e-12)
-    if not count < MAX_FIXED_STEPS:  # also an infinite quotient (dt0 = 1e-320)
+    limit, what = MAX_FIXED_STEPS, ""
+    if dtype == jnp.float32:
+        limit, what = MAX_FLOAT32_STEPS, " in float32 (use float64 for more)"
+    if not count < limit:  # also an infinite quotient (dt0 = 1e-320)
         raise ValueError(
             f"dt0 = {step:g} from t0 = {float(t0):g} to t1 = {float(t1):g} is {count:.3g} fixed "
-            f"steps, past the {MAX_FIXED_STEPS:,} that a run can count; use a larger dt0"
+            f"steps, past the {limit:,} that a run can count{what}; use a larger dt0"
         )
     steps = math.ceil(count) + 1
     return max(4096, 1 << (steps - 1).bit_length())
@@ -238,17 +253,22 @@ def _step(
     progress_meter,
     rep,
     args,
+    counted,
     throw,
 ) -> dfx.Solution:
+    terms, run_saveat = _terms(solver, body, rep), _decoded(saveat, rep)
+    clock = CountedClock.of(t0, t1, dt0) if counted else None
+    times = (t0, t1, dt0)
+    if clock is not None:
+        terms, run_saveat = counted_terms(terms, clock), counted_saveat(run_saveat, clock)
+        times, stepsize_controller = (-clock.count, jnp.zeros_like(t1), None), CountedSteps()
     sol = dfx.diffeqsolve(
-        _terms(solver, body, rep),
+        terms,
         solver,
-        t0,
-        t1,
-        dt0,
+        *times,
         rep.encode(state0),
         args,
-        saveat=_decoded(saveat, rep),
+        saveat=run_saveat,
         stepsize_controller=stepsize_controller,
         adjoint=adjoint,
         max_steps=max_steps,
@@ -257,9 +277,17 @@ def _step(
     )
     stats = {**sol.stats, "method": _solver_name(solver)}
     sol = eqx.tree_at(lambda s: s.stats, sol, stats)
+    if clock is not None:
+        ts = physical_times(sol.ts, saveat, clock, t0, t1)
+        sol = eqx.tree_at(lambda s: (s.t0, s.t1, s.ts), sol, (t0, t1, ts), is_leaf=_is_none)
     if sol.interpolation is None:
         return sol
-    return eqx.tree_at(lambda s: s.interpolation, sol, DecodedInterpolation(sol.interpolation, rep))
+    decoded = DecodedInterpolation(sol.interpolation, rep, clock)
+    return eqx.tree_at(lambda s: s.interpolation, sol, decoded)
+
+
+def _is_none(x) -> bool:
+    return x is None
 
 
 class DecodedInterpolation(eqx.Module):
@@ -268,22 +296,30 @@ class DecodedInterpolation(eqx.Module):
     Attributes:
         interpolation: diffrax's ``DenseInterpolation`` of the run.
         rep: the representation that was stepped.
+        clock: the counted clock of a float32 fixed-step run (``_clock``), else None.
     """
 
     interpolation: dfx.DenseInterpolation
     rep: AbstractRepresentation
+    clock: CountedClock | None = None
+
+    def _at(self, t, left: bool):
+        tau = t if self.clock is None else self.clock.tau(t)
+        return self.rep.decode(self.interpolation.evaluate(tau, left=left))
 
     def evaluate(self, t0, t1=None, left: bool = True) -> State:
         """``State`` at ``t0`` (or the increment ``State(t1) − State(t0)``)."""
-        value = self.rep.decode(self.interpolation.evaluate(t0, left=left))
+        value = self._at(t0, left)
         if t1 is None:
             return value
-        later = self.rep.decode(self.interpolation.evaluate(t1, left=left))
-        return jax.tree.map(jnp.subtract, later, value)
+        return jax.tree.map(jnp.subtract, self._at(t1, left), value)
 
     def derivative(self, t, left: bool = True):
-        """The stepped layout's derivative (not decoded)."""
-        return self.interpolation.derivative(t, left=left)
+        """The stepped layout's derivative (not decoded) with respect to time."""
+        if self.clock is None:
+            return self.interpolation.derivative(t, left=left)
+        rate = self.interpolation.derivative(self.clock.tau(t), left=left)
+        return jax.tree.map(lambda x: x / self.clock.h, rate)
 
 
 def _terms(solver: dfx.AbstractSolver, body: RigidBody, rep: AbstractRepresentation):
