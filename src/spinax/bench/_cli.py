@@ -4,7 +4,15 @@ import argparse
 import time
 from pathlib import Path
 
-BENCHMARKS = ("work-precision", "stability", "throughput", "exact-path", "rotation", "gradients")
+BENCHMARKS = (
+    "work-precision",
+    "stability",
+    "throughput",
+    "exact-path",
+    "rotation",
+    "gradients",
+    "float32",
+)
 
 # What ``--help`` lists: what each benchmark measures, and how long a full run takes on the
 # 2-core AMD EPYC (Zen 3, AVX2) the documented figures come from (docs/benchmarks.md):
@@ -41,6 +49,12 @@ ABOUT = {
         "jvp against central differences of an independent reference) and what each diffrax "
         "adjoint costs",
         "about 30 min",
+    ),
+    "float32": (
+        "float32 error floors of every fixed-step solver (|q| and energy drift over 10^5 and "
+        "10^6 steps, the angle to float64 at t = 10, float32/float64 speed) and of the closed "
+        "form",
+        "about 25 min",
     ),
 }
 
@@ -101,6 +115,8 @@ def main(argv: list[str] | None = None) -> int:
         from ._rotation import run
     elif options.benchmark == "gradients":
         from ._gradients import run
+    elif options.benchmark == "float32":
+        from ._float32 import run
     else:
         from ._stability import run
     start = time.perf_counter()

@@ -36,6 +36,7 @@ from .._integrate import integrate
 from ..dynamics import RigidBodyTerm
 from ..models import BodyTorque, ComponentState, PrincipalMoments, RigidBody, State
 from . import _peers, _stepper
+from ._dtype import as_dtype
 from ._report import markdown_table, write_text
 from ._timing import timed
 
@@ -171,6 +172,33 @@ def _solver_runs(name, solver, body, state, steps) -> dict:
     }
 
 
+def dtype_rows(n: int = 10_000, steps: int = 200, names=None, rounds: int = 2) -> list[tuple]:
+    """Rows ``(solver, N, float64 rate, float32 rate, float32 / float64)``: every fixed-step
+    solver through ``spinax.integrate`` on the solver table's bodies (constant body torque),
+    in float64 and in float32 (the same numbers, cast). The two dtypes alternate in each of
+    ``rounds`` rounds and each keeps its fastest, so a slow period of the shared machine does
+    not set the ratio."""
+    rows = []
+    body, _, state = _bodies(n)
+    inputs = {dtype: as_dtype((body, state), dtype) for dtype in (jnp.float64, jnp.float32)}
+    for name, make in fixed_step_solvers().items():
+        if names is not None and name not in names:
+            continue
+        solver, best = make(), {}
+        for _ in range(rounds):
+            for dtype, (b, s) in inputs.items():
+                run = lambda b=b, s=s, m=solver: integrate(b, s, 0.0, DT * steps, DT, solver=m).ys
+                best[dtype] = max(best.get(dtype, 0.0), n * steps / _time(run)[0])
+        rate64, rate32 = best[jnp.float64], best[jnp.float32]
+        rows.append((name, n, rate64, rate32, rate32 / rate64))
+        print(f"  {name:38s} float64 {rate64 / 1e6:8.2f}  float32 {rate32 / 1e6:8.2f} M/s "
+              f"({rate32 / rate64:.2f}x)", flush=True)  # fmt: skip
+    return rows
+
+
+DTYPE_HEADER = ("solver", "N", "float64 (particle-steps/s)", "float32", "float32 / float64")
+
+
 def solver_ratios(rows) -> list[tuple]:
     """``(solver, how, N, rate, rate / baseline)``, against the faster of the baseline's two
     measurements (before and after the solvers: one slow moment of the machine must not
@@ -282,6 +310,8 @@ def run(
     solver_table = solver_rows(
         solver_sizes or ((100,) if quick else SOLVER_SIZES), steps=20 if quick else 200
     )
+    print("float32 against float64 (spinax.integrate):", flush=True)
+    dtype_table = dtype_rows(100 if quick else 10_000, steps=20 if quick else 200)
     print("Stepper loop against integrate:", flush=True)
     stepper_table = _stepper.measure(n=100 if quick else 10_000, steps=20 if quick else 200)
     for name, rate in stepper_table:
@@ -312,6 +342,12 @@ def run(
         )
         + "\nBaseline and compile times:\n\n"
         + markdown_table(header, [(*r[:3], float(r[3]), float(r[4])) for r in solver_table])
+        + "\n## float32 against float64\n\n"
+        + dtype_rows.__doc__.split(": ", 1)[1].replace("\n    ", " ").strip()
+        + "\n\n"
+        + markdown_table(
+            DTYPE_HEADER, [(a, b, float(c), float(d), float(e)) for a, b, c, d, e in dtype_table]
+        )
         + "\n## Stepper loop against integrate\n\n"
         + _stepper.__doc__.split("\n\n", 1)[1]
         + "\n"

@@ -6,6 +6,7 @@ from .._components import axpy, cross, exp, multiply, rotate_inverse, scale
 from ..models import ComponentState
 from ._base import AbstractRotationSolver, kick
 from ._dem_common import explicit_start
+from ._lie import unit_in_float32
 
 
 class Buss(AbstractRotationSolver):
@@ -28,7 +29,8 @@ class Buss(AbstractRotationSolver):
     where its text (and Buss) have ``h²/12``; we use ``h²/12``. Hence the orders: **first order**
     with a torque (the Euler update of ``L``; slope 1 in del Valle et al.'s benchmark), second
     order for a torque-free body (``L`` is then exact). Unit norm by construction; one torque
-    evaluation per step, at ``(t₀, q₀, ω₀)``, frozen during the step.
+    evaluation per step, at ``(t₀, q₀, ω₀)``, frozen during the step. In float32 ``q₁`` is kept
+    unit (``unit_in_float32``).
     """
 
     def order(self, terms):
@@ -41,5 +43,5 @@ class Buss(AbstractRotationSolver):
         rotation = exp(scale(h, omega_bar))
         momentum = kick(body.inertia.apply(y0.omega), torque, h)
         omega1 = body.inertia.solve(rotate_inverse(rotation, momentum))
-        y1 = ComponentState(multiply(y0.q, rotation), omega1)
+        y1 = ComponentState(unit_in_float32(multiply(y0.q, rotation)), omega1)
         return y1, None, dict(y0=y0, y1=y1), None, dfx.RESULTS.successful

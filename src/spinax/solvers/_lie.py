@@ -11,12 +11,40 @@ import math
 import jax.numpy as jnp
 from jaxtyping import Array
 
-from .._components import Quat, Vec, cross, dot, exp, horner, multiply, series_or_closed, sincos
+from .._components import (
+    Quat,
+    Vec,
+    cross,
+    dot,
+    exp,
+    horner,
+    multiply,
+    scale,
+    series_or_closed,
+    sincos,
+)
 
 
 def translate(q: Quat, sigma: Vec) -> Quat:
-    """Right translation ``q ⊗ Exp(σ)`` by the body-frame rotation vector ``σ``."""
-    return multiply(q, exp(sigma))
+    """Right translation ``q ⊗ Exp(σ)`` by the body-frame rotation vector ``σ`` (kept unit in
+    float32, ``unit_in_float32``)."""
+    return unit_in_float32(multiply(q, exp(sigma)))
+
+
+def unit_in_float32(q: Quat) -> Quat:
+    """``q`` pulled back to the unit sphere in float32, unchanged (bitwise) in float64.
+
+    A product of unit quaternions is unit in exact arithmetic only: in float32 its rounding
+    moved ``|q|`` by about 1e-8 per step, in one direction, so 10⁵ Lie-group steps left ``|q|``
+    1.8e-3 from 1 (docs/float32.md). One Newton step for ``1/√s``, ``q ← q (3 − s)/2`` with
+    ``s = q·q``, leaves an error of ``O((s − 1)²)``, below float32's eps while ``|s − 1|`` is
+    below 1e-4 (a state that was unit a step before, or ``integrate``'s ``UNIT_TOLERANCE``):
+    no square root, no division. In float64 the drift is 2²⁹ times smaller and the correction
+    is left out, so float64 results do not change.
+    """
+    if q[0].dtype != jnp.float32:
+        return q
+    return scale((3 - dot(q, q)) / 2, q)
 
 
 # c(α) = Σ_{k>=1} |B_2k| α^(2k−2) / (2k)! (Bernoulli numbers B_2k): exact to float64 round-off

@@ -6,7 +6,7 @@ from .._components import axpy, exp, multiply, rotate, scale
 from ..models import ComponentState
 from ._base import AbstractRotationSolver, body_at
 from ._dem_common import explicit_start
-from ._lie import translate
+from ._lie import translate, unit_in_float32
 
 
 class ZhaoVanWachem(AbstractRotationSolver):
@@ -19,10 +19,11 @@ class ZhaoVanWachem(AbstractRotationSolver):
     3. ``ω̇_½ = f(ω_½, T(t_½, q_½, ω_½))``;
     4. corrector ``q₁ = Exp(h R(q_½) ω_½) ⊗ q₀``; ``ω₁ = ω₀ + h ω̇_½``.
 
-    Second order, unit norm by construction, not symplectic (energy drifts). The torque is
-    evaluated twice per step, at ``t₀`` and at the predicted half step, as the method is
-    formulated; DEM codes that reuse the ``t₀`` torque in step 3 (the inconsistency Seelen et
-    al. 2016 point out) are first order in ω under a varying torque.
+    Second order, unit norm by construction (kept unit in float32, ``unit_in_float32``), not
+    symplectic (energy drifts). The torque is evaluated twice per step, at ``t₀`` and at the
+    predicted half step, as the method is formulated; DEM codes that reuse the ``t₀`` torque
+    in step 3 (the inconsistency Seelen et al. 2016 point out) are first order in ω under a
+    varying torque.
     """
 
     def order(self, terms):
@@ -35,5 +36,6 @@ class ZhaoVanWachem(AbstractRotationSolver):
         t_half = body_at(terms, (t0 + t1) / 2, args)[1]
         omega_dot_half = body.omega_dot(t_half, q_half, omega_half, args)
         rotation = exp(scale(h, rotate(q_half, omega_half)))
-        y1 = ComponentState(multiply(rotation, y0.q), axpy(h, omega_dot_half, y0.omega))
+        q1 = unit_in_float32(multiply(rotation, y0.q))
+        y1 = ComponentState(q1, axpy(h, omega_dot_half, y0.omega))
         return y1, None, dict(y0=y0, y1=y1), None, dfx.RESULTS.successful
