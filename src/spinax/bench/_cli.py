@@ -97,7 +97,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("benchmark", choices=BENCHMARKS, metavar="BENCHMARK", help="see below")
     parser.add_argument("--out", type=Path, required=True, help="folder for tables and charts")
     parser.add_argument("--quick", action="store_true", help="tiny sizes (a smoke run)")
+    parser.add_argument(
+        "--dtype",
+        choices=("float64", "float32"),
+        default="float64",
+        help="work-precision only: the dtype the methods step in (default float64)",
+    )
     options = parser.parse_args(argv)
+    if options.dtype != "float64" and options.benchmark != "work-precision":
+        parser.error(f"--dtype applies to work-precision only, not to {options.benchmark}")
 
     import jax
 
@@ -120,7 +128,8 @@ def main(argv: list[str] | None = None) -> int:
     else:
         from ._stability import run
     start = time.perf_counter()
-    paths = run(options.out, options.quick)
+    extra = {"dtype": options.dtype} if options.benchmark == "work-precision" else {}
+    paths = run(options.out, options.quick, **extra)
     for path in paths:
         print(path)
     print(f"# {options.benchmark}: {time.perf_counter() - start:.0f} s")

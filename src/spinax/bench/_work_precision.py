@@ -7,6 +7,10 @@ costly and accurate. Fixed steps over a range of dt; adaptive
 diffrax pairs over a range of tolerances. Each scene is timed as a batch of identical copies
 (``COPIES`` bodies in all, so that the time measures arithmetic, not per-call dispatch); the
 copies share one error.
+
+``dtype="float32"`` runs the same methods on the same scenes in float32 (the body and the
+state cast; the reference stays float64), with tolerances that float32 can reach; its charts
+are ``wp_<scene>_float32.png`` beside the float64 ones.
 """
 
 import math
@@ -19,6 +23,7 @@ import jax.numpy as jnp
 from .. import scenes
 from .._integrate import integrate
 from ..analysis import orientation_error, relative_omega_error
+from ._dtype import as_dtype
 from ._report import markdown_table, progress, pyplot, save_figure, write_text
 from ._solvers import adaptive, fixed_step, torques_per_step
 from ._timing import timed
@@ -35,6 +40,11 @@ HEADER = (
 
 
 COPIES = 4096
+# PID tolerances per dtype: float32's round-off (eps = 1.2e-7) sets its floor near 1e-6.
+TOLERANCES = {
+    "float64": (1e-4, 1e-7, 1e-10, 1e-12),
+    "float32": (1e-3, 1e-4, 1e-5, 1e-6),
+}
 
 
 def copies(scene, total: int):
@@ -55,15 +65,15 @@ def copies(scene, total: int):
     return jax.tree.map(tiled, scene.body), jax.tree.map(tiled, scene.state0)
 
 
-def scene_rows(name: str, quick: bool) -> list[tuple]:
-    """Rows of ``HEADER`` (plus the mode) for one scene."""
+def scene_rows(name: str, quick: bool, dtype: str = "float64") -> list[tuple]:
+    """Rows of ``HEADER`` (plus the mode) for one scene, stepped in ``dtype``."""
     scene = scenes.scene(name)
     t0, t1 = scene.span
     reference = scene.reference(t1)
-    body, state0 = copies(scene, 64 if quick else COPIES)
+    body, state0 = as_dtype(copies(scene, 64 if quick else COPIES), jnp.dtype(dtype))
     bodies, own = math.prod(state0.batch_shape), scene.state0.batch_shape
     step_counts = (32, 128) if quick else tuple(16 * 2**k for k in range(6))
-    tolerances = (1e-5, 1e-8) if quick else (1e-4, 1e-7, 1e-10, 1e-12)
+    tolerances = TOLERANCES[dtype][1:3] if quick else TOLERANCES[dtype]
     rows = []
 
     def record(label, mode, knob, solve, per_step):
@@ -74,7 +84,10 @@ def scene_rows(name: str, quick: bool) -> list[tuple]:
             print(f"  {name}: {label} failed: {str(error)[:100]}")
             return
         # the scene's own bodies (the copies repeat them)
-        ys = jax.tree.map(lambda x: x[-1, : math.prod(own)].reshape(*own, x.shape[-1]), sol.ys)
+        ys = jax.tree.map(
+            lambda x: x[-1, : math.prod(own)].reshape(*own, x.shape[-1]).astype(jnp.float64),
+            sol.ys,
+        )
         steps = int(sol.stats["num_steps"])
         angle = float(jnp.max(orientation_error(ys.q, reference.q)))
         omega = float(jnp.max(relative_omega_error(ys.omega, reference.omega)))
@@ -98,7 +111,7 @@ def scene_rows(name: str, quick: bool) -> list[tuple]:
     return rows
 
 
-def chart(name: str, rows: list[tuple], out: Path) -> Path | None:
+def chart(name: str, rows: list[tuple], out: Path, dtype: str = "float64") -> Path | None:
     """Four panels: angle and ω error against wall time per body and torque evaluations."""
     plt = pyplot()
     if plt is None:
@@ -130,26 +143,34 @@ def chart(name: str, rows: list[tuple], out: Path) -> Path | None:
         ax.grid(True, which="major", alpha=0.3)
         ax.xaxis.set_minor_formatter(plt.NullFormatter())
         ax.yaxis.set_minor_formatter(plt.NullFormatter())
-    fig.suptitle(f"work-precision: {name}")
+    fig.suptitle(f"work-precision: {name}" + ("" if dtype == "float64" else f", {dtype}"))
     fig.tight_layout(rect=(0, 0.12, 1, 0.97))
     fig.legend(loc="lower center", ncol=4, fontsize=8, frameon=False)
-    return save_figure(fig, out, f"wp_{name}.png")
+    return save_figure(fig, out, f"wp_{name}{_suffix(dtype)}.png")
 
 
-def run(out: Path, quick: bool, names=None) -> list[Path]:
-    """All scenes (or ``names``): ``work_precision.md`` and one ``wp_<scene>.png`` each."""
+def _suffix(dtype: str) -> str:
+    return "" if dtype == "float64" else f"_{dtype}"
+
+
+def run(out: Path, quick: bool, names=None, dtype: str = "float64") -> list[Path]:
+    """All scenes (or ``names``) in ``dtype``: ``work_precision.md`` and one
+    ``wp_<scene>.png`` each (``work_precision_float32.md``, ``wp_<scene>_float32.png``)."""
+    if dtype not in TOLERANCES:
+        raise ValueError(f"dtype must be one of {tuple(TOLERANCES)}; got {dtype!r}")
     names = names or (("gimbal_lock",) if quick else scenes.SCENES)
-    paths, text = [], "# Work-precision\n\n" + __doc__.split("\n\n", 1)[1] + "\n"
+    title = "# Work-precision" + ("" if dtype == "float64" else f" in {dtype}")
+    paths, text = [], title + "\n\n" + __doc__.split("\n\n", 1)[1] + "\n"
     for name in names:
-        rows = scene_rows(name, quick)
+        rows = scene_rows(name, quick, dtype)
         scene = scenes.scene(name)
         text += (
             f"## {name}\n\nModel: {scene.needs}.\n\n"
             + markdown_table((*HEADER, "mode"), [(r[0], float(r[1]), *r[2:]) for r in rows])
             + "\n"
         )
-        figure = chart(name, rows, out)
+        figure = chart(name, rows, out, dtype)
         if figure is not None:
             paths.append(figure)
-    paths.append(write_text(out, "work_precision.md", text))
+    paths.append(write_text(out, f"work_precision{_suffix(dtype)}.md", text))
     return paths
