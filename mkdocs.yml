@@ -96,6 +96,7 @@ nav:
       - Speed and accuracy: benchmarks.md
       - Speed in brief: speed.md
       - What was measured: measured.md
+      - float32: float32.md
       - The del Valle et al. cylinder: del_valle.md
   - Background:
       - The lecture's worked examples: lecture.md

@@ -79,6 +79,14 @@ def integrate(
     count of a fixed step with concrete times (rounded up to a power of two, at least 4096),
     else it is 4096.
 
+    **Fixed steps and dtypes.** The body and ``state0`` must share one dtype (a mix is a
+    ``ValueError`` naming the arrays). A fixed step ``dt0`` is ``N = ⌈(t1 − t0)/dt0⌉`` steps.
+    In float32 they run on a counted clock: the step index, not the time, is stepped, so N
+    steps are N (diffrax's own float32 clock merged the last ones past about 84,000 steps),
+    each of size ``h = (t1 − t0)/N`` exactly, at times ``t0 + n h``; at most 2²⁴ steps
+    (docs/float32.md). In float64 diffrax's ``ConstantStepSize`` runs unchanged (its first
+    step is ``dt0``, the others end at ``t0 + n (t1 − t0)/N``).
+
     **Batches.** A state with leading axes ``(N,)`` (any batch shape, shared by the body's
     parameters by broadcasting) is stepped as one batched state in one compiled call: fixed-step
     runs do no per-body work beyond the arithmetic, and ``vmap`` over ``diffeqsolve`` measured
