@@ -137,7 +137,9 @@ def test_stepping_floor_against_float64():
 def test_closed_form_floor_grows_with_the_phase():
     """The exact path in float32 against float64 from the same decimal inputs: rounding ω and
     the moments to float32 (eps/2 each, relative) shifts the rotation rate by about eps, so the
-    angle grows as eps · t|ω|; the elliptic functions add a few eps."""
+    angle grows as eps · t|ω|; the elliptic functions add a few eps. (Bodies close to a
+    separatrix amplify it, the motion's own conditioning: docs/float32.md. These 64 are not
+    among them.)"""
     scene, body, state = _free32(64)
     speed = jnp.linalg.norm(scene.state0.omega, axis=-1)
     t = jnp.asarray([1.0, 10.0, 100.0])
