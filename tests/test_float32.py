@@ -217,31 +217,32 @@ def test_fit_in_float32_on_a_tiny_problem():
 # --- the benchmarks' float32 paths (smoke runs, slow tier) ------------------------------------
 
 
-@pytest.mark.slow  # two solvers' drift, float64 and throughput runs: ~1 min of compilation
+@pytest.mark.slow  # one solver's drift, float64 and throughput runs: ~1 min of compilation
 def test_float32_benchmark_tiny(tmp_path, monkeypatch):
     from spinax.bench import _float32, _throughput
 
-    chosen = {"LieEuler": solvers.LieEuler}
+    chosen = {"Renormalise(RK4)": lambda: solvers.Renormalise(solvers.RK4())}
     monkeypatch.setattr(_throughput, "fixed_step_solvers", lambda: chosen)
     monkeypatch.setattr(_float32, "closed_form_rows", lambda times, bodies: [(1.0, 2.0, 3.0, 4.0)])
     (path,) = _float32.run(tmp_path, quick=True)
-    rows = [line.split(" | ") for line in path.read_text().splitlines() if "| LieEuler" in line]
-    (row,) = rows
-    norms = [float(x) for x in row[1:3]]
-    assert all(0 <= x < 4 * EPS for x in norms)  # LieEuler keeps q unit in float32
-    assert float(row[-2]) > 0  # a speed ratio
+    text = path.read_text()
+    (row,) = [line.split(" | ") for line in text.splitlines() if "| Renormalise(RK4)" in line]
+    assert all(0 <= float(x) < 4 * EPS for x in row[1:3])  # |q| after 10³ and 10⁴ steps
+    assert float(row[-2]) > 0  # the speed ratio
+    assert "The closed form" in text
 
 
-@pytest.mark.slow  # one scene, one solver, float32: ~30 s of compilation
+@pytest.mark.slow  # one scene, one solver, float32: ~15 s of compilation
 def test_work_precision_in_float32_tiny(tmp_path, monkeypatch):
     from spinax.bench import _work_precision
 
-    only = lambda quick: {"LieEuler": solvers.LieEuler()}
+    only = lambda quick: {"RK4": solvers.Renormalise(solvers.RK4())}
     monkeypatch.setattr(_work_precision, "fixed_step", only)
     monkeypatch.setattr(_work_precision, "adaptive", lambda quick: {})
     paths = _work_precision.run(tmp_path, quick=True, names=("free_asymmetric",), dtype="float32")
     assert paths[-1].name == "work_precision_float32.md"
     text = paths[-1].read_text()
     assert text.startswith("# Work-precision in float32")
-    errors = [float(line.split(" | ")[3]) for line in text.splitlines() if "| LieEuler" in line]
-    assert len(errors) == 2 and all(0 < e < 1 for e in errors)
+    errors = [float(line.split(" | ")[3]) for line in text.splitlines() if "| RK4 |" in line]
+    assert len(errors) == 2 and all(0 <= e <= np.pi for e in errors)
+    assert errors[1] < errors[0]  # 128 steps against 32: fourth order, far above the floor

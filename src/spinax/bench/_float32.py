@@ -55,9 +55,13 @@ def drift(
     if int(sol.stats["num_steps"]) != steps[-1]:
         raise RuntimeError(f"{steps[-1]} steps asked, {int(sol.stats['num_steps'])} taken")
     energy0 = kinetic_energy(as_dtype(state0, F64), scene.body)
-    norms = jnp.max(jnp.abs(quaternion_norm_error(ys.q)), axis=-1)
-    energies = jnp.max(jnp.abs(kinetic_energy(ys, scene.body) - energy0) / energy0, axis=-1)
-    return [float(x) for x in norms], [float(x) for x in energies], wall
+    norms, energies = [], []
+    for i in range(len(steps)):  # one saved time at a time: the body's batch is the state's
+        y = jax.tree.map(lambda x, i=i: x[i], ys)
+        norms.append(float(jnp.max(quaternion_norm_error(y.q))))
+        energy = kinetic_energy(y, scene.body)
+        energies.append(float(jnp.max(jnp.abs(energy - energy0) / energy0)))
+    return norms, energies, wall
 
 
 def against_float64(solver, bodies: int = BODIES, t1: float = 10.0) -> float:
