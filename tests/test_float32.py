@@ -80,17 +80,18 @@ def test_counted_runs_save_requested_times_and_dense_output_in_physical_time():
     closed form (a free sphere) to the float32 floor: a clock mistake is a whole step off."""
     body, state = _sphere32()
     ts = jnp.asarray([0.0, 0.3, 0.55, 1.0], F32)
-    sol = spinax.integrate(
-        body, state, 0.0, 1.0, 0.1, solver=solvers.LieEuler(), saveat=dfx.SaveAt(ts=ts)
-    )
+    saveat = dfx.SaveAt(ts=ts, dense=True)
+    sol = spinax.integrate(body, state, 0.0, 1.0, 0.1, solver=solvers.LieEuler(), saveat=saveat)
     np.testing.assert_array_equal(sol.ts, ts)
-    exact = spinax.exact.free_motion(body.inertia, state, ts)
+    # a free sphere from q0 = 1 turns about its constant ω: q(t) = Exp(ω t)
+    omega = np.asarray(state.omega, np.float64)
+    half = np.linalg.norm(omega) * np.asarray(ts, np.float64)[:, None] / 2
+    exact = np.concatenate([np.cos(half), np.sin(half) * omega / np.linalg.norm(omega)], -1)
+    single = lambda q: jnp.asarray(q, F64)
     bound = 16 * EPS  # a step of 0.1 at |ω| = 0.37 moves q by 0.037 rad
-    assert float(jnp.max(orientation_error(sol.ys.q, exact.q))) < bound
-    dense = spinax.integrate(
-        body, state, 0.0, 1.0, 0.1, solver=solvers.LieEuler(), saveat=dfx.SaveAt(dense=True)
-    )
-    assert float(orientation_error(dense.evaluate(jnp.float32(0.55)).q, exact.q[2])) < bound
+    assert float(jnp.max(orientation_error(single(sol.ys.q), exact))) < bound
+    dense = sol.evaluate(jnp.float32(0.55)).q
+    assert float(orientation_error(single(dense), exact[2])) < bound
 
 
 def test_float32_refuses_more_steps_than_it_can_count():
