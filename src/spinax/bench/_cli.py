@@ -54,7 +54,7 @@ ABOUT = {
         "float32 error floors of every fixed-step solver (|q| and energy drift over 10^5 and "
         "10^6 steps, the angle to float64 at t = 10, float32/float64 speed) and of the closed "
         "form",
-        "about 25 min",
+        "about 30 min",
     ),
 }
 
