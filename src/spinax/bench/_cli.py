@@ -4,7 +4,15 @@ import argparse
 import time
 from pathlib import Path
 
-BENCHMARKS = ("work-precision", "stability", "throughput", "exact-path", "rotation", "gradients")
+BENCHMARKS = (
+    "work-precision",
+    "stability",
+    "throughput",
+    "exact-path",
+    "rotation",
+    "gradients",
+    "float32",
+)
 
 # What ``--help`` lists: what each benchmark measures, and how long a full run takes on the
 # 2-core AMD EPYC (Zen 3, AVX2) the documented figures come from (docs/benchmarks.md):
@@ -40,6 +48,12 @@ ABOUT = {
         "the gradient battery (every public path under grad, jit(grad), vmap(grad), jacfwd, "
         "jvp against central differences of an independent reference) and what each diffrax "
         "adjoint costs",
+        "about 30 min",
+    ),
+    "float32": (
+        "float32 error floors of every fixed-step solver (|q| and energy drift over 10^5 and "
+        "10^6 steps, the angle to float64 at t = 10, float32/float64 speed) and of the closed "
+        "form",
         "about 30 min",
     ),
 }
@@ -83,7 +97,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("benchmark", choices=BENCHMARKS, metavar="BENCHMARK", help="see below")
     parser.add_argument("--out", type=Path, required=True, help="folder for tables and charts")
     parser.add_argument("--quick", action="store_true", help="tiny sizes (a smoke run)")
+    parser.add_argument(
+        "--dtype",
+        choices=("float64", "float32"),
+        default="float64",
+        help="work-precision only: the dtype the methods step in (default float64)",
+    )
     options = parser.parse_args(argv)
+    if options.dtype != "float64" and options.benchmark != "work-precision":
+        parser.error(f"--dtype applies to work-precision only, not to {options.benchmark}")
 
     import jax
 
@@ -101,10 +123,13 @@ def main(argv: list[str] | None = None) -> int:
         from ._rotation import run
     elif options.benchmark == "gradients":
         from ._gradients import run
+    elif options.benchmark == "float32":
+        from ._float32 import run
     else:
         from ._stability import run
     start = time.perf_counter()
-    paths = run(options.out, options.quick)
+    extra = {"dtype": options.dtype} if options.benchmark == "work-precision" else {}
+    paths = run(options.out, options.quick, **extra)
     for path in paths:
         print(path)
     print(f"# {options.benchmark}: {time.perf_counter() - start:.0f} s")
