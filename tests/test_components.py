@@ -69,3 +69,21 @@ def test_a_large_argument_leaves_the_small_ones_bit_for_bit():
     alone = jax.jit(values_and_grads)(small)
     beside = jax.jit(values_and_grads)(jnp.append(small, 4.0))
     np.testing.assert_array_equal(beside[:, :-1], alone)
+
+
+def test_sincos_matches_numpy_in_both_dtypes_and_compiles_without_libm():
+    """``sincos`` against float64 numpy over every quadrant up to its bounds (|x| < 2²⁰ in
+    float64, 2¹³ in float32): within 1.3 units of 2⁻⁵³ and 2⁻²⁴ absolute (1.25 measured; numpy's own
+    float32 sine: 1.15); no ``sine``/``cosine`` left in the compiled program (XLA:CPU would
+    call scalar libm for them, float32 included)."""
+    for dtype, bound, unit in ((np.float64, 2.0**20, 2.0**-53), (np.float32, 2.0**13, 2.0**-24)):
+        x = np.concatenate([np.linspace(-7.0, 7.0, 20001), np.linspace(-bound, bound, 20001)])
+        x = jnp.asarray(x.astype(dtype))
+        compiled = jax.jit(C.sincos).lower(x).compile()
+        assert "sine(" not in compiled.as_text() and "cosine(" not in compiled.as_text()
+        sin, cos = compiled(x)
+        assert sin.dtype == cos.dtype == dtype
+        exact = np.asarray(x, np.float64)
+        for value, expected in ((sin, np.sin(exact)), (cos, np.cos(exact))):
+            error = np.max(np.abs(np.asarray(value, np.float64) - expected)) / unit
+            assert error <= 1.3, (dtype, error)

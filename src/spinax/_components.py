@@ -96,13 +96,20 @@ def rotate_inverse(q: Quat, v: Vec) -> Vec:
     return rotate(conjugate(q), v)
 
 
-# π/2 as a 33-bit head (so that n·head is exact for |n| < 2²⁰) and the rest (Cody & Waite,
-# "Software Manual for the Elementary Functions", 1980): r = x − n π/2 to ~1e-27 absolute.
-_PI_2_HEAD = 1.5707963267341256
-_PI_2_TAIL = 6.077100506506192e-11
-# Taylor coefficients of (sin r − r)/r³ and (cos r − 1)/r² in z = r², exact to 1e-19 on |r| ≤ π/4.
+# π/2 in parts whose products n·part are exact for the |n| that occur (Cody & Waite,
+# "Software Manual for the Elementary Functions", 1980), so that r = x − n π/2 keeps its digits:
+# float64 a 33-bit head (exact for |n| < 2²⁰) and the rest (r to ~1e-27 absolute); float32
+# parts of 8, 11 and 24 bits (exact for |n| < 2¹³; the split of Cephes' sinf, S. L. Moshier,
+# "Methods and Programs for Mathematical Functions", 1989).
+_PI_2_PARTS = {
+    jnp.dtype(jnp.float64): (1.5707963267341256, 6.077100506506192e-11),
+    jnp.dtype(jnp.float32): (1.5703125, 4.837512969970703125e-4, 7.54978995489188216e-8),
+}
+# Taylor coefficients of (sin r − r)/r³ and (cos r − 1)/r² in z = r², exact to 1e-19 on
+# |r| <= π/4; float32 takes the first 4 and 5 (their next terms are below 2⁻²⁸ there).
 _SIN = tuple((-1) ** k / math.factorial(2 * k + 1) for k in range(1, 9))
 _COS = tuple((-1) ** k / math.factorial(2 * k) for k in range(1, 10))
+_TERMS = {jnp.dtype(jnp.float64): (8, 9), jnp.dtype(jnp.float32): (4, 5)}
 
 
 def horner(z: Array, coefficients: tuple[float, ...]) -> Array:
@@ -128,24 +135,29 @@ def materialised(*values: Array) -> tuple[Array, ...]:
 
 
 def sincos(x: Array) -> tuple[Array, Array]:
-    """``(sin x, cos x)`` by arithmetic that XLA vectorises (1 ulp absolute in float64).
+    """``(sin x, cos x)`` by arithmetic that XLA vectorises (within 1.3 units of 2⁻⁵³
+    absolute in float64, of 2⁻²⁴ in float32, where numpy's float32 sine is within 1.15).
 
-    XLA:CPU calls scalar libm for float64 ``sin``/``cos``; NO_SQUISH needs five pairs per body
-    and step, which then dominate its cost. Here: reduction to ``r ∈ [−π/4, π/4]`` with
-    ``x = n π/2 + r`` (valid for ``|x| < 2²⁰``, far beyond a rotation per sub-step), Taylor
-    polynomials in ``r²``, and the quadrant ``n mod 4`` by selects. Gradients are those of the
-    polynomials (``cos``, ``−sin`` to round-off). Other dtypes keep ``jnp.sin``/``jnp.cos``,
-    which XLA already vectorises.
+    XLA:CPU calls scalar libm for ``sin``/``cos`` (float32 too: LLVM's ``llvm.sin.v8f32`` is
+    split into eight ``sinf`` calls); NO_SQUISH needs five pairs per body and step, which then
+    dominate its cost. Here: reduction to ``r ∈ [−π/4, π/4]`` with ``x = n π/2 + r`` (valid for
+    ``|x| < 2²⁰`` in float64 and ``|x| < 2¹³`` in float32, far beyond a rotation per
+    sub-step), Taylor polynomials in ``r²``, and the quadrant ``n mod 4`` by selects. Gradients
+    are those of the polynomials (``cos``, ``−sin`` to round-off). Other dtypes keep
+    ``jnp.sin``/``jnp.cos``.
     """
-    if x.dtype != jnp.float64:
+    if x.dtype not in _PI_2_PARTS:
         return jnp.sin(x), jnp.cos(x)
     n = jnp.round(x * (2 / math.pi))
-    r = (x - n * _PI_2_HEAD) - n * _PI_2_TAIL
+    r = x
+    for part in _PI_2_PARTS[x.dtype]:
+        r = r - n * part
     z = r * r
-    s = r + r * z * horner(z, _SIN)
-    c = 1 + z * horner(z, _COS)
-    # n mod 4 in floating point (exact for |n| < 2⁵³): a float → int64 conversion has no
-    # AVX2 instruction and would make XLA:CPU scalarise the whole fused loop
+    sin_terms, cos_terms = _TERMS[x.dtype]
+    s = r + r * z * horner(z, _SIN[:sin_terms])
+    c = 1 + z * horner(z, _COS[:cos_terms])
+    # n mod 4 in floating point (exact for every integer n of the dtype): a float → int
+    # conversion has no AVX2 instruction for int64 and would make XLA:CPU scalarise the loop
     quadrant = n - 4 * jnp.floor(n / 4)
     sin = jnp.where(quadrant == 0, s, jnp.where(quadrant == 1, c, jnp.where(quadrant == 2, -s, -c)))
     cos = jnp.where(quadrant == 0, c, jnp.where(quadrant == 1, -s, jnp.where(quadrant == 2, -c, s)))
