@@ -174,15 +174,56 @@ def test_torque_laws_against_scipy(rng):
     np.testing.assert_allclose(law(t, state, 2.0), 2.0 * t * omega)
 
 
-def test_proportional_damping_needs_the_inertia(rng):
+def test_proportional_damping_is_callable_alone_with_its_inertia(rng):
+    """``−γ I ω`` on a body (its inertia), alone (the law's own inertia: a full tensor here),
+    and a clear error when it has none."""
     state = _states(rng)
     inertia = spinax.PrincipalMoments(jnp.array([1.0, 2.0, 3.0]))
     body = spinax.RigidBody(inertia, spinax.ProportionalDamping(0.7))
-    np.testing.assert_allclose(
-        body.torque_on(0.0, state), -0.7 * np.array([1.0, 2, 3]) * np.asarray(state.omega)
-    )
-    with pytest.raises(TypeError, match="needs the inertia"):
+    expected = -0.7 * np.array([1.0, 2, 3]) * np.asarray(state.omega)
+    np.testing.assert_allclose(body.torque_on(0.0, state), expected, rtol=1e-15)
+    np.testing.assert_allclose(spinax.ProportionalDamping(0.7, inertia)(0.0, state), expected)
+    matrix, _, _ = _random_spd(rng, 1)
+    tensor = spinax.InertiaTensor(jnp.asarray(matrix[0]))
+    alone = spinax.ProportionalDamping(jnp.asarray(0.7), tensor)
+    expected = -0.7 * np.asarray(state.omega) @ matrix[0].T
+    np.testing.assert_allclose(jax.jit(lambda s: alone(0.0, s))(state), expected, rtol=1e-14)
+    with pytest.raises(ValueError, match="ProportionalDamping needs the inertia"):
         spinax.ProportionalDamping(0.7)(0.0, state)
+    with pytest.raises(ValueError, match=r"ProportionalDamping\.inertia"):
+        spinax.ProportionalDamping(0.7, "I")
+
+
+def test_every_law_on_components_is_its_array_form(rng):
+    """One formula per law: ``on_components`` (the solvers') stacked is ``law.on`` and, for
+    the laws that need no inertia, ``law(t, state)``; a law written on arrays (a user's
+    ``__call__``) joins a sum through the default ``on_components``; a law with neither
+    formula says so."""
+    state = _states(rng)
+    inertia = spinax.PrincipalMoments(jnp.array([1.0, 2.0, 3.0]))
+    components = inertia.components()
+    q, omega = spinax._components.unstack(state.q), spinax._components.unstack(state.omega)
+    user = spinax.TorqueFunction(lambda t, s, args: t * s.omega[..., ::-1])
+    laws = [
+        spinax.BodyTorque(jnp.array([1.0, -2.0, 0.5])),
+        spinax.GlobalTorque(jnp.array([0.3, 0.2, -0.1])),
+        spinax.Damping(jnp.array([0.1, 0.2, 0.3])),
+        spinax.Gravity(2.0, jnp.array([0.0, 0.1, 0.3])),
+        user,
+    ]
+    for law in [*laws, spinax.ProportionalDamping(0.4), sum(laws[1:], laws[0])]:
+        value = spinax._components.stack(law.on_components(inertia, components, 0.3, q, omega))
+        expected = law.on(inertia, 0.3, state)  # components may broadcast (BodyTorque's do)
+        np.testing.assert_array_equal(np.broadcast_to(value, expected.shape), expected)
+    for law in laws:
+        np.testing.assert_array_equal(law(0.3, state), law.on(inertia, 0.3, state))
+    np.testing.assert_allclose(user(0.3, state), 0.3 * np.asarray(state.omega)[:, ::-1])
+
+    class Formless(spinax.AbstractTorque):
+        pass
+
+    with pytest.raises(TypeError, match="Formless: a torque law defines on_components"):
+        Formless()(0.0, state)
 
 
 def test_torques_add(rng):

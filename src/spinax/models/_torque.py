@@ -1,11 +1,13 @@
 """Torque models: callables ``torque(t, state, args)`` returning the body-frame torque ``T^B``.
 
-Every model broadcasts its parameters against the state's batch axes, so one model with
-unbatched parameters acts on a whole batch and a model with leading axis N gives each body its
-own parameters. Torques add: ``Damping(c) + Gravity(m, r, g)`` is their sum.
+Each law is written once, on components (``on_components``: the quaternion as four arrays and
+ω as three, the solvers' layout); the array forms ``law(t, state, args)`` and
+``law.on(inertia, t, state, args)`` are derived from it in ``AbstractTorque``. Every model
+broadcasts its parameters against the state's batch axes, so one model with unbatched
+parameters acts on a whole batch and a model with leading axis N gives each body its own
+parameters. Torques add: ``Damping(c) + Gravity(m, r, g)`` is their sum.
 """
 
-import abc
 from collections.abc import Callable
 from typing import Any, NamedTuple
 
@@ -14,8 +16,6 @@ import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float, Real
 
 from .. import _components as c
-from .. import quaternion
-from .._math import cross
 from .._shapes import as_inexact, check_last_axis
 from ._inertia import AbstractInertia
 from ._inertia_components import AbstractInertiaComponents, Torque
@@ -29,30 +29,41 @@ def _like_omega(value: Array, state: State) -> Float[Array, "*batch 3"]:
     return jnp.broadcast_to(value, shape).astype(state.omega.dtype)
 
 
-def _to_body(state: State, v_global: Float[Array, "*batch 3"]) -> Float[Array, "*batch 3"]:
-    """Global components to body components, ``v^B = Rᵀ v^G = q* [0, v^G] q``."""
-    return quaternion.rotate(quaternion.conjugate(state.q), v_global)
-
-
 class AbstractTorque(eqx.Module):
-    """A torque law: ``torque(t, state, args)`` is the body-frame torque ``T^B`` (*batch, 3)."""
+    """A torque law: ``torque(t, state, args)`` is the body-frame torque ``T^B`` (*batch, 3).
 
-    @abc.abstractmethod
+    A law is written once, as ``on_components``; ``__call__`` and ``on`` are derived from it
+    here. A law written on arrays instead (a subclass that defines ``__call__``, or ``on`` when
+    it needs the inertia, as a user's law may: docs/custom_torque.md) gets its
+    ``on_components`` from that by stacking the components.
+    """
+
     def __call__(
         self, t: Real[ArrayLike, ""], state: State, args: Any = None
     ) -> Float[Array, "*batch 3"]:
-        """The body-frame torque at time ``t`` and state ``state``."""
+        """The body-frame torque at time ``t`` and state ``state``, shaped like ``state.omega``."""
+        return self.on(None, t, state, args)
 
     def on(
-        self, inertia: AbstractInertia, t: Real[ArrayLike, ""], state: State, args: Any = None
+        self,
+        inertia: AbstractInertia | None,
+        t: Real[ArrayLike, ""],
+        state: State,
+        args: Any = None,
     ) -> Float[Array, "*batch 3"]:
-        """The torque on a body of the given inertia (only some laws need the inertia)."""
-        return self(t, state, args)
+        """The torque on a body of the given inertia (only some laws need it; ``None``: the
+        law alone), shaped like ``state.omega``: ``on_components`` on the state's components."""
+        components = None if inertia is None else inertia.components()
+        q, omega = c.unstack(state.q), c.unstack(state.omega)
+        torque = self.on_components(inertia, components, t, q, omega, args)
+        if torque is None:
+            return jnp.zeros_like(state.omega)
+        return _like_omega(c.stack(torque), state)
 
     def on_components(
         self,
-        inertia: AbstractInertia,
-        components: AbstractInertiaComponents,
+        inertia: AbstractInertia | None,
+        components: AbstractInertiaComponents | None,
         t: Real[ArrayLike, ""],
         q: c.Quat,
         omega: c.Vec,
@@ -61,17 +72,32 @@ class AbstractTorque(eqx.Module):
         """The law on components (``spinax.ComponentState``'s layout): ``T^B`` as three arrays,
         or ``None`` for a law that is identically zero.
 
-        ``components`` is ``inertia.components()``, computed once per run. This default stacks
-        the components into a ``State`` and calls ``on``, so every law works; the built-in laws
-        override it with the same formula on components (no stacking).
+        ``components`` is ``inertia.components()``, computed once per run (both ``None`` for a
+        law called alone). Every built-in law overrides this with its formula; this default
+        serves a law written on arrays (``__call__``, or ``on``), stacking the components
+        into a ``State`` for it.
         """
         state = State(c.stack(q), c.stack(omega))
-        return c.unstack(self.on(inertia, t, state, args))
+        if _defines(type(self), "on"):
+            value = self.on(inertia, t, state, args)
+        elif _defines(type(self), "__call__"):
+            value = self(t, state, args)
+        else:
+            raise TypeError(
+                f"{type(self).__name__}: a torque law defines on_components (or, on arrays, "
+                "__call__)"
+            )
+        return c.unstack(_like_omega(check_last_axis(value, 3, "torque"), state))
 
     def __add__(self, other: "AbstractTorque") -> "TorqueSum":
         if not isinstance(other, AbstractTorque):
             return NotImplemented
         return TorqueSum((*_summands(self), *_summands(other)))
+
+
+def _defines(cls: type, name: str) -> bool:
+    """Whether a subclass of ``AbstractTorque`` overrides ``name``."""
+    return any(name in vars(k) for k in cls.__mro__[: cls.__mro__.index(AbstractTorque)])
 
 
 def _summands(torque: AbstractTorque) -> tuple[AbstractTorque, ...]:
@@ -82,13 +108,6 @@ class TorqueSum(AbstractTorque):
     """The sum of several torque laws (what ``a + b`` builds)."""
 
     torques: tuple[AbstractTorque, ...]
-
-    def __call__(self, t, state, args=None):
-        return sum((torque(t, state, args) for torque in self.torques), jnp.zeros_like(state.omega))
-
-    def on(self, inertia, t, state, args=None):
-        parts = (torque.on(inertia, t, state, args) for torque in self.torques)
-        return sum(parts, jnp.zeros_like(state.omega))
 
     def on_components(self, inertia, components, t, q, omega, args=None):
         total = None
@@ -101,9 +120,6 @@ class TorqueSum(AbstractTorque):
 
 class NoTorque(AbstractTorque):
     """A torque-free body: ``T^B = 0``."""
-
-    def __call__(self, t, state, args=None):
-        return jnp.zeros_like(state.omega)
 
     def on_components(self, inertia, components, t, q, omega, args=None):
         return None
@@ -123,9 +139,6 @@ class BodyTorque(AbstractTorque):
             "BodyTorque", check_last_axis(value, 3, "BodyTorque.value"), [FINITE], core=1
         )
 
-    def __call__(self, t, state, args=None):
-        return _like_omega(self.value, state)
-
     def on_components(self, inertia, components, t, q, omega, args=None):
         return c.unstack(self.value.astype(omega[0].dtype))
 
@@ -142,9 +155,6 @@ class GlobalTorque(AbstractTorque):
     def __init__(self, value: Float[ArrayLike, "*batch 3"]):
         value = check_last_axis(value, 3, "GlobalTorque.value")
         self.value = validated("GlobalTorque", value, [FINITE], core=1)
-
-    def __call__(self, t, state, args=None):
-        return _to_body(state, _like_omega(self.value, state))
 
     def on_components(self, inertia, components, t, q, omega, args=None):
         return c.rotate_inverse(q, c.unstack(self.value.astype(omega[0].dtype)))
@@ -163,10 +173,6 @@ class Damping(AbstractTorque):
 
     def __init__(self, coefficient: Float[ArrayLike, "*batch"]):
         self.coefficient = validated("Damping", as_inexact(coefficient), [FINITE, NON_NEGATIVE])
-
-    def __call__(self, t, state, args=None):
-        coefficient, omega = jnp.broadcast_arrays(self.coefficient, state.omega)
-        return -coefficient * omega
 
     @property
     def isotropic(self) -> bool:
@@ -192,30 +198,34 @@ class ProportionalDamping(AbstractTorque):
 
     Every component of ``L^B`` then decays at the same rate, and the motion is the free motion
     at the reparametrised time ``s = (1 − e^{−γt})/γ`` with ``ω`` scaled by ``e^{−γt}``
-    (``spinax.exact.damped_motion``). The law needs the inertia, so it is evaluated through
-    ``RigidBody.torque_on`` (or ``.on(inertia, t, state, args)``), not called alone.
+    (``spinax.exact.damped_motion``). On a ``RigidBody`` (``RigidBody.torque_on``, every
+    solver) ``I`` is the body's inertia; called alone, ``law(t, state)``, it is ``inertia``.
 
     Attributes:
         gamma: ``γ >= 0`` (1/s), shape ``(*batch,)``.
+        inertia: the ``I`` of a law called alone (default ``None``: only through a body).
     """
 
     gamma: Float[Array, "*batch"]
+    inertia: AbstractInertia | None
 
-    def __init__(self, gamma: Float[ArrayLike, "*batch"]):
+    def __init__(self, gamma: Float[ArrayLike, "*batch"], inertia: AbstractInertia | None = None):
         self.gamma = validated("ProportionalDamping", as_inexact(gamma), [FINITE, NON_NEGATIVE])
-
-    def __call__(self, t, state, args=None):
-        raise TypeError(
-            "ProportionalDamping needs the inertia: evaluate it through RigidBody.torque_on(t, "
-            "state, args) or ProportionalDamping.on(inertia, t, state, args)"
-        )
-
-    def on(self, inertia, t, state, args=None):
-        L = inertia.apply(state.omega)
-        gamma, L = jnp.broadcast_arrays(self.gamma[..., None], L)
-        return -gamma * L
+        if inertia is not None and not isinstance(inertia, AbstractInertia):
+            raise ValueError(
+                f"ProportionalDamping.inertia must be an inertia model or None; got {type(inertia)}"
+            )
+        self.inertia = inertia
 
     def on_components(self, inertia, components, t, q, omega, args=None):
+        if components is None:
+            if self.inertia is None:
+                raise ValueError(
+                    "ProportionalDamping needs the inertia: give it as "
+                    "ProportionalDamping(gamma, inertia) to call the law alone, or evaluate it "
+                    "on a body (RigidBody.torque_on)"
+                )
+            components = self.inertia.components()
         gamma = self.gamma.astype(omega[0].dtype)
         return tuple(-gamma * x for x in components.apply(omega))
 
@@ -248,19 +258,14 @@ class Gravity(AbstractTorque):
         g = check_last_axis(g, 3, "Gravity.g").astype(self.offset.dtype)
         self.g = validated("Gravity", g, [FINITE], core=1)
 
-    def __call__(self, t, state, args=None):
-        mass, g = jnp.broadcast_arrays(self.mass[..., None], self.g)
-        weight_body = _to_body(state, _like_omega(mass * g, state))
-        offset, weight_body = jnp.broadcast_arrays(self.offset, weight_body)
-        return _like_omega(cross(offset, weight_body), state)
-
     def potential(self, state: State) -> Float[Array, "*batch"]:
         """The potential energy ``V = −m g · (R r) = −m (Rᵀ g) · r`` (J), zero when the
         centre of mass is level with the pivot; its torque is ``T^B = r × (Rᵀ m g)`` above, so
         ``½ ω·Iω + V`` is conserved (e.g. Goldstein, *Classical Mechanics*, 3rd ed., §5.7)."""
-        g_body = _to_body(state, _like_omega(self.g, state))
-        offset, g_body = jnp.broadcast_arrays(self.offset.astype(g_body.dtype), g_body)
-        return -self.mass.astype(g_body.dtype) * jnp.sum(offset * g_body, axis=-1)
+        dtype = state.omega.dtype
+        g_body = c.rotate_inverse(c.unstack(state.q), c.unstack(self.g.astype(dtype)))
+        potential = -self.mass.astype(dtype) * c.dot(c.unstack(self.offset.astype(dtype)), g_body)
+        return jnp.broadcast_to(potential, jnp.broadcast_shapes(potential.shape, state.batch_shape))
 
     def on_components(self, inertia, components, t, q, omega, args=None):
         dtype = omega[0].dtype
