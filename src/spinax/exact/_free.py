@@ -453,19 +453,21 @@ def over_times(at, t: Array):
     return jax.vmap(at)(t) if t.ndim == 1 else at(t)
 
 
-def principal_flow(moments: Array, q0: Array, omega0: Array):
-    """The exact flow of torque-free bodies from ``(q0, ω0)`` in a principal frame.
+def principal_flow(moments: Array, q0: Array, m0: Array, omega0: Array):
+    """The exact flow of torque-free bodies from ``(q0, m0, ω0)`` in a principal frame, with
+    ``m0 = I ω0`` the angular momentum (both given, as the caller has them: a splitting steps
+    ``m``, ``free_motion`` starts from ``ω``; a steady rotation keeps ``ω0`` bit for bit).
 
-    Returns ``at(t) -> (q^GP(t), ω^P(t))`` for times t of any shape broadcasting with the
-    batch; everything that depends only on the bodies is computed once, here.
+    Returns ``at(t) -> (q^GP(t), m^P(t), ω^P(t))`` for times t of any shape broadcasting with
+    the batch; everything that depends only on the bodies is computed once, here.
     """
     moments = check_last_axis(moments, 3, "moments")
     q0 = check_last_axis(q0, 4, "q0")
+    m0 = check_last_axis(m0, 3, "m0")
     omega0 = check_last_axis(omega0, 3, "omega0")
-    moments, q0, omega0 = broadcast_batch((moments, 1), (q0, 1), (omega0, 1))
+    moments, q0, m0, omega0 = broadcast_batch((moments, 1), (q0, 1), (m0, 1), (omega0, 1))
     batch = moments.shape[:-1]
 
-    m0 = moments * omega0
     S = _jacobi_frame(moments, m0)
     S_transpose = jnp.swapaxes(S, -1, -2)
     moments_j = _apply(jnp.abs(S), moments)
@@ -520,14 +522,17 @@ def principal_flow(moments: Array, q0: Array, omega0: Array):
         )
         omega = m / moments
         q_steady, omega_steady_t = steady_motion(moments, q0, omega_steady, t)
-        q_near = q_steady + sg(q - q_steady)
-        omega_near = omega_steady_t + sg(omega - omega_steady_t)
-        return (
-            jnp.where(steady[..., None], q_steady, jnp.where(near[..., None], q_near, q)),
-            jnp.where(
-                steady[..., None], omega_steady_t, jnp.where(near[..., None], omega_near, omega)
-            ),
-        )
+        m_steady_t = moments * omega_steady_t
+
+        def chosen(steady_value, value):
+            """The steady rotation's value where steady; near an axis the closed form's value
+            with the steady rotation's derivatives (see above)."""
+            near_value = steady_value + sg(value - steady_value)
+            return jnp.where(
+                steady[..., None], steady_value, jnp.where(near[..., None], near_value, value)
+            )
+
+        return chosen(q_steady, q), chosen(m_steady_t, m), chosen(omega_steady_t, omega)
 
     return at
 
@@ -556,4 +561,13 @@ def free_motion_principal(
     gradients are finite in all of them (see the module docstring for the formulas).
     """
     t = _check_times(t)
-    return over_times(principal_flow(moments, q0, omega0), t)
+    moments = check_last_axis(moments, 3, "moments")
+    omega0 = check_last_axis(omega0, 3, "omega0")
+    moments, omega0 = broadcast_batch((moments, 1), (omega0, 1))
+    flow = principal_flow(moments, q0, moments * omega0, omega0)
+
+    def at(t):
+        q, _, omega = flow(t)
+        return q, omega
+
+    return over_times(at, t)

@@ -1,32 +1,77 @@
-"""Exact motions of a body given by an inertia model and a State: torque-free and damped.
+"""Exact motions of rigid bodies: the component-form flow the splittings step, and the
+torque-free and damped motions of a body given by an inertia model and a ``State``.
 
-The state is rotated into the principal frame of ``inertia.principal()`` (moments and
-``q_bp``, principal → body): ``q^GP = q^GB ⊗ q_bp``, ``ω^P = q_bp* ω^B q_bp``, moved there by
-the exact flow of ``_free``, and rotated back.
+Everything runs in the principal frame of the inertia's components (``principal``: moments and
+``q_bp``, principal → body, computed once per body): ``q^GP = q^GB ⊗ q_bp``,
+``L^P = q_bp* L^B q_bp``, moved there by the exact flow of ``_free`` and rotated back.
 """
 
+from collections.abc import Callable
+
+import jax
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
-from .. import quaternion
+from .._components import Quat, Vec, stack, unstack
 from .._shapes import as_inexact
 from ..models import AbstractInertia, State
+from ..models._inertia_components import PrincipalAxes
 from ._free import _check_times, over_times, principal_flow
+
+Flow = Callable[[Array], tuple[Quat, Vec, Vec]]
+
+
+def principal_free_flow(moments: Vec, q0: Quat, L0: Vec, omega0: Vec | None = None) -> Flow:
+    """The exact torque-free flow on components, in a principal frame: ``at(t)`` gives
+    ``(q^GP(t), L^P(t), ω^P(t))`` from ``q0 = q^GP``, ``L0 = L^P`` and the moments.
+
+    ``omega0`` is ``ω^P = L^P / I`` where the caller has it (``free_motion``: a steady rotation
+    then keeps it bit for bit); otherwise it is computed here. The flow is ``_free``'s
+    (``principal_flow``, on stacked arrays); everything that depends only on the bodies is
+    computed once, before ``at`` is called.
+    """
+    omega0 = tuple(x / m for x, m in zip(L0, moments, strict=True)) if omega0 is None else omega0
+    flow = principal_flow(stack(moments), stack(q0), stack(L0), stack(omega0))
+
+    def at(t):
+        q, L, omega = flow(t)
+        return unstack(q), unstack(L), unstack(omega)
+
+    return at
+
+
+def free_flow(principal: PrincipalAxes, q0: Quat, L0: Vec, omega0: Vec | None = None) -> Flow:
+    """The exact torque-free flow on body-frame components: ``at(t)`` gives
+    ``(q^GB(t), L^B(t), ω^B(t))`` from ``(q^GB, L^B)`` (and ``ω^B`` where the caller has it),
+    through the body's principal frame ``principal`` (``AbstractInertiaComponents.principal``;
+    no rotation for a principal body frame). What ``ExactFreeSplitting`` steps and
+    ``free_motion`` evaluates."""
+    q0_p, L0_p = principal.to_principal(q0, L0)
+    omega0_p = None if omega0 is None else principal.to_principal(q0, omega0)[1]
+    at_principal = principal_free_flow(principal.moments, q0_p, L0_p, omega0_p)
+
+    def at(t):
+        q, L, omega = at_principal(t)
+        q_b, L_b = principal.to_body(q, L)
+        return q_b, L_b, principal.to_body(q, omega)[1]
+
+    return at
 
 
 def _body_flow(inertia: AbstractInertia, state0: State):
-    """``at(t) -> (q^GB(t), ω^B(t))`` for the torque-free body (t broadcasting with the batch)."""
-    moments, q_bp = inertia.principal()
-    at_principal = principal_flow(
-        moments,
-        quaternion.multiply(state0.q, q_bp),
-        quaternion.rotate(quaternion.conjugate(q_bp), state0.omega),
-    )
+    """``at(t) -> (q^GB(t), ω^B(t))`` as arrays for the torque-free body (t broadcasting with
+    the batch)."""
+    components = inertia.components()
+    # one batch shape for the body's and the state's arrays (explicit: rank promotion may raise)
+    batch = jnp.broadcast_shapes(state0.batch_shape, jnp.shape(components.principal.moments[0]))
+    components = jax.tree.map(lambda x: jnp.broadcast_to(x, batch), components)
+    q0 = unstack(jnp.broadcast_to(state0.q, (*batch, 4)))
+    omega0 = unstack(jnp.broadcast_to(state0.omega, (*batch, 3)))
+    flow = free_flow(components.principal, q0, components.apply(omega0), omega0)
 
     def at(t):
-        q, omega = at_principal(t)
-        frame = jnp.broadcast_to(q_bp, q.shape)
-        return quaternion.multiply(q, quaternion.conjugate(frame)), quaternion.rotate(frame, omega)
+        q, _, omega = flow(t)
+        return stack(q), stack(omega)
 
     return at
 
@@ -44,8 +89,8 @@ def free_motion(
     (formulas and branch handling: ``spinax.exact._free``).
 
     Args:
-        inertia: any spinax inertia model (``principal()`` gives the moments and frame);
-            its batch shape broadcasts with the state's.
+        inertia: any spinax inertia model (its components hold the principal moments and
+            frame); its batch shape broadcasts with the state's.
         state0: ``State(q^GB, ω^B)`` at t = 0.
         t: a scalar time, or times of shape ``(T,)`` giving a leading time axis.
 

@@ -18,6 +18,10 @@ from ._inertia_components import (
     AbstractInertiaComponents,
     DiagonalInertiaComponents,
     TensorInertiaComponents,
+    cholesky,
+    cholesky_solve,
+    principal_axes,
+    tensor_apply,
 )
 from ._validation import FINITE, POSITIVE, TRIANGLE, slack, validated
 
@@ -192,18 +196,20 @@ class InertiaTensor(AbstractInertia):
         return TensorInertiaComponents(self.matrix)
 
     def apply(self, omega: Float[ArrayLike, "*batch 3"]) -> Float[Array, "*batch 3"]:
-        return self._on_components("apply", check_last_axis(omega, 3, "omega"))
+        entries, _ = cholesky(self.matrix)
+        return self._on_components(tensor_apply, entries, check_last_axis(omega, 3, "omega"))
 
     def solve(self, L: Float[ArrayLike, "*batch 3"]) -> Float[Array, "*batch 3"]:
         """``I⁻¹ L`` by an unrolled 3×3 Cholesky factorisation ``I = C Cᵀ`` and two triangular
         solves (``TensorInertiaComponents``): elementwise over the batch, so it vectorises,
         and differentiable."""
-        return self._on_components("solve", check_last_axis(L, 3, "L"))
+        _, factor = cholesky(self.matrix)
+        return self._on_components(cholesky_solve, factor, check_last_axis(L, 3, "L"))
 
-    def _on_components(self, method: str, x: Array) -> Array:
+    def _on_components(self, formula, parameters: tuple, x: Array) -> Array:
+        """``formula`` of ``TensorInertiaComponents`` on arrays (no eigen-decomposition)."""
         shape = jnp.broadcast_shapes(self.matrix.shape[:-2], x.shape[:-1])
-        x = jnp.broadcast_to(x, (*shape, 3))
-        return stack(getattr(self.components(), method)(unstack(x)))
+        return stack(formula(parameters, unstack(jnp.broadcast_to(x, (*shape, 3)))))
 
     def diagonal(self) -> Float[Array, "*batch 3"]:
         raise ValueError(
@@ -215,11 +221,8 @@ class InertiaTensor(AbstractInertia):
         """Eigen-decomposition ``I = V diag(λ) Vᵀ`` (``jnp.linalg.eigh``, λ ascending).
 
         ``V`` is made right-handed (det +1) and returned as ``q_bp``: principal-frame
-        components to body-frame components, ``v^B = V v^P``. Gradients through this are
-        undefined where two moments are equal (the eigenvectors are not unique there).
+        components to body-frame components, ``v^B = V v^P`` (``principal_axes``, which
+        ``components()`` holds too). Gradients through this are undefined where two moments
+        are equal (the eigenvectors are not unique there).
         """
-        moments, axes = jnp.linalg.eigh(self.matrix)
-        handedness = jnp.sign(jnp.linalg.det(axes))
-        flip = jnp.stack([jnp.ones_like(handedness), jnp.ones_like(handedness), handedness], -1)
-        axes = axes * flip[..., None, :]
-        return moments, quaternion.from_matrix(axes)
+        return principal_axes(self.matrix)

@@ -1,24 +1,76 @@
 """Inertia in component form: what a solver needs of ``I``, computed once per run.
 
 ``AbstractInertia.components()`` gives one of these. Each holds loop invariants (reciprocals,
-Euler's coefficients, a Cholesky factor) so that inside a step only multiplications remain:
-a division per component and stage was half the cost of a fused RK4 step on XLA:CPU, which
-does not hoist them out of the time loop (docs/benchmarks.md).
+Euler's coefficients, a Cholesky factor, the principal frame) so that inside a step only
+multiplications remain: a division per component and stage was half the cost of a fused RK4
+step on XLA:CPU, which does not hoist them out of the time loop (docs/benchmarks.md), and an
+eigen-decomposition per step would cost more than the step.
 """
 
 import abc
 
 import equinox as eqx
 import jax.numpy as jnp
-from jaxtyping import Array
+from jaxtyping import Array, Float
 
-from .._components import Vec, add, cross, product
+from .. import quaternion
+from .._components import Quat, Vec, add, conjugate, cross, multiply, product, rotate, unstack
 
 Torque = Vec | None  # None: a torque-free body (no additions at all)
 
 
+class PrincipalAxes(eqx.Module):
+    """A body's principal frame P: its moments and the rotation ``q_bp`` from P to the body
+    frame B, for the schemes written in principal axes (NO_SQUISH, the exact free flow).
+
+    ``q^GP = q^GB ⊗ q_bp`` and ``v^P = q_bp* v^B q_bp``; ``rotation=None`` when the body frame
+    is principal (then nothing is rotated, and nothing is differentiated through a frame).
+
+    Attributes:
+        moments: ``(I1, I2, I3)`` on the principal axes.
+        inverse: ``(1/I1, 1/I2, 1/I3)``.
+        rotation: ``q_bp`` as four components, or ``None``.
+    """
+
+    moments: Vec
+    inverse: Vec
+    rotation: Quat | None
+
+    def to_principal(self, q: Quat, v: Vec) -> tuple[Quat, Vec]:
+        """``(q^GP, v^P)`` from ``(q^GB, v^B)``."""
+        if self.rotation is None:
+            return q, v
+        return multiply(q, self.rotation), rotate(conjugate(self.rotation), v)
+
+    def to_body(self, q: Quat, v: Vec) -> tuple[Quat, Vec]:
+        """``(q^GB, v^B)`` from ``(q^GP, v^P)``: the inverse of ``to_principal``."""
+        if self.rotation is None:
+            return q, v
+        return multiply(q, conjugate(self.rotation)), rotate(self.rotation, v)
+
+
+def principal_axes(
+    matrix: Float[Array, "*batch 3 3"],
+) -> tuple[Float[Array, "*batch 3"], Float[Array, "*batch 4"]]:
+    """Eigen-decomposition ``I = V diag(λ) Vᵀ`` (``jnp.linalg.eigh``, λ ascending): the
+    moments λ and ``q_bp``, the right-handed ``V`` (det +1) as a quaternion, so that
+    ``v^B = V v^P``. Gradients through it are undefined where two moments are equal (the
+    eigenvectors are not unique there)."""
+    moments, axes = jnp.linalg.eigh(matrix)
+    handedness = jnp.sign(jnp.linalg.det(axes))
+    flip = jnp.stack([jnp.ones_like(handedness), jnp.ones_like(handedness), handedness], -1)
+    return moments, quaternion.from_matrix(axes * flip[..., None, :])
+
+
 class AbstractInertiaComponents(eqx.Module):
-    """``I`` acting on body-frame components ``(x1, x2, x3)``, each of the batch's shape."""
+    """``I`` acting on body-frame components ``(x1, x2, x3)``, each of the batch's shape, and
+    its principal frame.
+
+    Attributes:
+        principal: the principal moments and frame (``PrincipalAxes``), computed here, once.
+    """
+
+    principal: eqx.AbstractVar[PrincipalAxes]
 
     @abc.abstractmethod
     def apply(self, omega: Vec) -> Vec:
@@ -54,6 +106,11 @@ class DiagonalInertiaComponents(AbstractInertiaComponents):
         self.inverse = (1 / i1, 1 / i2, 1 / i3)
         self.gyro = ((i2 - i3) / i1, (i3 - i1) / i2, (i1 - i2) / i3)
 
+    @property
+    def principal(self) -> PrincipalAxes:
+        """The body frame itself: these moments, no rotation."""
+        return PrincipalAxes(self.moments, self.inverse, None)
+
     def apply(self, omega: Vec) -> Vec:
         return product(self.moments, omega)
 
@@ -70,7 +127,8 @@ class DiagonalInertiaComponents(AbstractInertiaComponents):
 
 
 class TensorInertiaComponents(AbstractInertiaComponents):
-    """A full symmetric tensor: its six entries and its Cholesky factor ``I = C Cᵀ``.
+    """A full symmetric tensor: its six entries, its Cholesky factor ``I = C Cᵀ`` and its
+    principal axes (``principal_axes``, one eigen-decomposition per body, here).
 
     The solve is two triangular solves with the reciprocal diagonal of ``C`` precomputed
     (Golub & Van Loan, *Matrix Computations*, 4th ed., Algorithm 4.2.1).
@@ -78,38 +136,53 @@ class TensorInertiaComponents(AbstractInertiaComponents):
     Attributes:
         entries: ``(I11, I22, I33, I12, I13, I23)``.
         factor: ``(c11⁻¹, c21, c31, c22⁻¹, c32, c33⁻¹)`` of the lower-triangular ``C``.
-        matrix: ``I`` itself, ``(*batch, 3, 3)``, for ``principal``.
+        principal: the principal moments and ``q_bp``.
     """
 
     entries: tuple[Array, ...]
     factor: tuple[Array, ...]
-    matrix: Array
+    principal: PrincipalAxes
 
     def __init__(self, matrix: Array):
-        a = 0.5 * (matrix + jnp.swapaxes(matrix, -1, -2))  # symmetric gradients
-        a11, a22, a33 = a[..., 0, 0], a[..., 1, 1], a[..., 2, 2]
-        a12, a13, a23 = a[..., 0, 1], a[..., 0, 2], a[..., 1, 2]
-        c11 = jnp.sqrt(a11)
-        c21, c31 = a12 / c11, a13 / c11
-        c22 = jnp.sqrt(a22 - c21 * c21)
-        c32 = (a23 - c31 * c21) / c22
-        c33 = jnp.sqrt(a33 - c31 * c31 - c32 * c32)
-        self.entries = (a11, a22, a33, a12, a13, a23)
-        self.factor = (1 / c11, c21, c31, 1 / c22, c32, 1 / c33)
-        self.matrix = matrix
+        self.entries, self.factor = cholesky(matrix)
+        moments, q_bp = principal_axes(matrix)
+        self.principal = PrincipalAxes(unstack(moments), unstack(1 / moments), unstack(q_bp))
 
     def apply(self, omega: Vec) -> Vec:
-        a11, a22, a33, a12, a13, a23 = self.entries
-        w1, w2, w3 = omega
-        return (a11 * w1 + a12 * w2 + a13 * w3, a12 * w1 + a22 * w2 + a23 * w3,
-                a13 * w1 + a23 * w2 + a33 * w3)  # fmt: skip
+        return tensor_apply(self.entries, omega)
 
     def solve(self, L: Vec) -> Vec:
-        r11, c21, c31, r22, c32, r33 = self.factor
-        y1 = L[0] * r11
-        y2 = (L[1] - c21 * y1) * r22
-        y3 = (L[2] - c31 * y1 - c32 * y2) * r33
-        x3 = y3 * r33
-        x2 = (y2 - c32 * x3) * r22
-        x1 = (y1 - c21 * x2 - c31 * x3) * r11
-        return (x1, x2, x3)
+        return cholesky_solve(self.factor, L)
+
+
+def cholesky(matrix: Array) -> tuple[tuple[Array, ...], tuple[Array, ...]]:
+    """The entries and the Cholesky factor of ``TensorInertiaComponents`` (its attributes)."""
+    a = 0.5 * (matrix + jnp.swapaxes(matrix, -1, -2))  # symmetric gradients
+    a11, a22, a33 = a[..., 0, 0], a[..., 1, 1], a[..., 2, 2]
+    a12, a13, a23 = a[..., 0, 1], a[..., 0, 2], a[..., 1, 2]
+    c11 = jnp.sqrt(a11)
+    c21, c31 = a12 / c11, a13 / c11
+    c22 = jnp.sqrt(a22 - c21 * c21)
+    c32 = (a23 - c31 * c21) / c22
+    c33 = jnp.sqrt(a33 - c31 * c31 - c32 * c32)
+    return (a11, a22, a33, a12, a13, a23), (1 / c11, c21, c31, 1 / c22, c32, 1 / c33)
+
+
+def tensor_apply(entries: tuple[Array, ...], omega: Vec) -> Vec:
+    """``I ω`` from the six entries."""
+    a11, a22, a33, a12, a13, a23 = entries
+    w1, w2, w3 = omega
+    return (a11 * w1 + a12 * w2 + a13 * w3, a12 * w1 + a22 * w2 + a23 * w3,
+            a13 * w1 + a23 * w2 + a33 * w3)  # fmt: skip
+
+
+def cholesky_solve(factor: tuple[Array, ...], L: Vec) -> Vec:
+    """``I⁻¹ L`` by forward and back substitution with the factor of ``cholesky``."""
+    r11, c21, c31, r22, c32, r33 = factor
+    y1 = L[0] * r11
+    y2 = (L[1] - c21 * y1) * r22
+    y3 = (L[2] - c31 * y1 - c32 * y2) * r33
+    x3 = y3 * r33
+    x2 = (y2 - c32 * x3) * r22
+    x1 = (y1 - c21 * x2 - c31 * x3) * r11
+    return (x1, x2, x3)

@@ -2,11 +2,11 @@
 
 import jax.numpy as jnp
 
-from .._components import Vec, conjugate, product, rotate, scale, unstack
-from ..exact._motion import _one_minus_exp_ratio
-from ..models import ComponentBody, Damping, DiagonalInertiaComponents
+from .._components import Vec, product, scale
+from ..exact._motion import _one_minus_exp_ratio, principal_free_flow
+from ..models import ComponentBody, Damping
+from ..models._inertia_components import PrincipalAxes
 from ..models._torque import split_damping
-from ._exact_splitting import exact_free_drift
 from ._splitting import AbstractSplitting
 
 
@@ -40,40 +40,31 @@ class DampedSplitting(AbstractSplitting):
         return rest.on_components(body.body.inertia, body.inertia, t, q, omega, args)
 
     def drift(self, body: ComponentBody, h, q, momentum):
+        """The three sub-flows in the principal frame (rotated into once and back once)."""
         split = split_damping(body.body.torque)
+        principal = body.inertia.principal
+        q, momentum = principal.to_principal(q, momentum)
         if split.linear is not None:
-            momentum = _linear_damping(body, split.linear, h / 2, momentum)
-        omega = body.inertia.solve(momentum)
+            momentum = _linear_damping(principal, split.linear, h / 2, momentum)
         if split.proportional is not None:
             x = h * split.proportional.gamma.astype(h.dtype)
             ratio = _one_minus_exp_ratio(x)
-            q, omega = exact_free_drift(body, h, q, scale(ratio, omega))
-            omega = scale(jnp.exp(-x) / ratio, omega)
+            q, momentum, _ = principal_free_flow(principal.moments, q, scale(ratio, momentum))(h)
+            momentum = scale(jnp.exp(-x) / ratio, momentum)
         else:
-            q, omega = exact_free_drift(body, h, q, omega)
-        momentum = body.inertia.apply(omega)
+            q, momentum, _ = principal_free_flow(principal.moments, q, momentum)(h)
         if split.linear is not None:
-            momentum = _linear_damping(body, split.linear, h / 2, momentum)
-        return q, momentum
+            momentum = _linear_damping(principal, split.linear, h / 2, momentum)
+        return principal.to_body(q, momentum)
 
 
-def _linear_damping(body: ComponentBody, damping: Damping, delta, momentum: Vec) -> Vec:
-    """Exact flow of ``L̇ = −c ω`` over ``δ`` (q fixed): ``L_k ← e^{−c_k δ / I_k} L_k`` in the
-    principal frame."""
-    coefficients = damping.coefficients(momentum[0].dtype)
-    inertia = body.inertia
-    if isinstance(inertia, DiagonalInertiaComponents):
-        rates = product(coefficients, inertia.inverse)
-        return tuple(jnp.exp(-delta * r) * x for r, x in zip(rates, momentum, strict=True))
-    if not damping.isotropic:
+def _linear_damping(principal: PrincipalAxes, damping: Damping, delta, momentum: Vec) -> Vec:
+    """Exact flow of ``L̇ = −c ω`` over ``δ`` (q fixed): ``L_k ← e^{−c_k δ / I_k} L_k`` on the
+    principal axes (``momentum`` there)."""
+    if principal.rotation is not None and not damping.isotropic:
         raise ValueError(
             "DampedSplitting: per-axis Damping coefficients need a principal body frame "
             "(a diagonal inertia model); with a full InertiaTensor give an isotropic coefficient"
         )
-    moments, q_bp = body.body.inertia.principal()
-    q_bp, c = unstack(q_bp), coefficients[0]
-    momentum_p = rotate(conjugate(q_bp), momentum)
-    decayed = tuple(
-        jnp.exp(-c * delta / m) * x for m, x in zip(unstack(moments), momentum_p, strict=True)
-    )
-    return rotate(q_bp, decayed)
+    rates = product(damping.coefficients(momentum[0].dtype), principal.inverse)
+    return tuple(jnp.exp(-delta * r) * x for r, x in zip(rates, momentum, strict=True))

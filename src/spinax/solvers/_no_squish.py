@@ -3,8 +3,8 @@
 import equinox as eqx
 from jaxtyping import Array, Float
 
-from .._components import Quat, Vec, conjugate, materialised, multiply, rotate, sincos, unstack
-from ..models import ComponentBody, DiagonalInertiaComponents
+from .._components import Quat, Vec, materialised, sincos
+from ..models import ComponentBody
 from ._splitting import AbstractSplitting
 
 # Miller et al.'s free-rotor sequence: body axis (0-based) and fraction of the step; LAMMPS
@@ -56,17 +56,13 @@ def free_rotor(
 def no_squish_drift(
     body: ComponentBody, h: Float[Array, ""], q: Quat, momentum: Vec, substeps: int
 ) -> tuple[Quat, Vec]:
-    """The free rotor in body variables. A full ``InertiaTensor`` is diagonalised first
-    (``q_p = q ⊗ q_bp``, ``L_p = q_bp* L q_bp``) and the result rotated back."""
-    inertia = body.inertia
-    if isinstance(inertia, DiagonalInertiaComponents):
-        return free_rotor(inertia.inverse, h, q, momentum, substeps)
-    moments, q_bp = body.body.inertia.principal()
-    q_bp = unstack(q_bp)
-    inverse = unstack(1 / moments)
-    q, momentum = multiply(q, q_bp), rotate(conjugate(q_bp), momentum)
-    q, momentum = free_rotor(inverse, h, q, momentum, substeps)
-    return multiply(q, conjugate(q_bp)), rotate(q_bp, momentum)
+    """The free rotor in body variables, in the body's principal frame (its inertia's
+    ``principal``; for a full ``InertiaTensor`` ``q_p = q ⊗ q_bp``, ``L_p = q_bp* L q_bp`` and
+    back, nothing for a principal body frame)."""
+    principal = body.inertia.principal
+    q, momentum = principal.to_principal(q, momentum)
+    q, momentum = free_rotor(principal.inverse, h, q, momentum, substeps)
+    return principal.to_body(q, momentum)
 
 
 class NoSquish(AbstractSplitting):
