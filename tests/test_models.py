@@ -1,5 +1,7 @@
 """Inertia models, torque laws, State and RigidBody: known values, oracles, validation."""
 
+import functools
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -261,3 +263,29 @@ def test_state_projected_keeps_zero_quaternion():
     state = spinax.State(jnp.array([[2.0, 0, 0, 0], [0.0, 0, 0, 0]]), jnp.ones((2, 3)))
     np.testing.assert_array_equal(state.projected().q, [[1, 0, 0, 0], [0, 0, 0, 0]])
     assert state.batch_shape == (2,)
+
+
+def _primitives(jaxpr, inside_loop=False):
+    """``(name, inside a while loop)`` for every primitive of a jaxpr and its sub-jaxprs."""
+    for eqn in jaxpr.eqns:
+        yield eqn.primitive.name, inside_loop
+        for value in eqn.params.values():
+            for sub in value if isinstance(value, tuple | list) else (value,):
+                sub = getattr(sub, "jaxpr", sub)
+                if isinstance(sub, jax.extend.core.Jaxpr):
+                    yield from _primitives(sub, inside_loop or eqn.primitive.name == "while")
+
+
+def test_the_principal_frame_is_computed_once_per_run_not_per_step(rng):
+    """A full tensor's eigen-decomposition (its components' principal frame) happens outside
+    the time loop, for the schemes written in principal axes; none for a diagonal model."""
+    matrix, _, _ = _random_spd(rng, 2)
+    state = _states(rng, 2)
+    diagonal = spinax.PrincipalMoments(jnp.array([1.0, 2.0, 3.0]))
+    for inertia, tensor in ((spinax.InertiaTensor(jnp.asarray(matrix)), True), (diagonal, False)):
+        body = spinax.RigidBody(inertia, spinax.BodyTorque(jnp.array([0.1, 0.2, 0.3])))
+        for solver in (spinax.solvers.NoSquish(), spinax.solvers.ExactFreeSplitting()):
+            run = functools.partial(spinax.integrate, body, t0=0.0, t1=0.1, dt0=0.01, solver=solver)
+            jaxpr = jax.make_jaxpr(lambda s, run=run: run(s).ys.q)(state)
+            eighs = [loop for name, loop in _primitives(jaxpr.jaxpr) if name == "eigh"]
+            assert eighs and not any(eighs) if tensor else not eighs, (inertia, solver)
