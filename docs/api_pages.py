@@ -19,6 +19,7 @@ _INERTIA = [
     "AbstractInertiaComponents",
     "DiagonalInertiaComponents",
     "TensorInertiaComponents",
+    "PrincipalAxes",
 ]
 _TORQUES = [
     "AbstractTorque",

@@ -11,6 +11,7 @@ from ._inertia import Sphere as Sphere
 from ._inertia import SymmetricTop as SymmetricTop
 from ._inertia_components import AbstractInertiaComponents as AbstractInertiaComponents
 from ._inertia_components import DiagonalInertiaComponents as DiagonalInertiaComponents
+from ._inertia_components import PrincipalAxes as PrincipalAxes
 from ._inertia_components import TensorInertiaComponents as TensorInertiaComponents
 from ._state import ComponentState as ComponentState
 from ._state import State as State
@@ -39,6 +40,7 @@ __all__ = [
     "Gravity",
     "InertiaTensor",
     "NoTorque",
+    "PrincipalAxes",
     "PrincipalMoments",
     "ProportionalDamping",
     "RigidBody",
