@@ -111,6 +111,8 @@ def test_float32_refuses_more_steps_than_it_can_count():
         solvers.Buss(),
         solvers.ZhaoVanWachem(),
         solvers.Renormalise(solvers.RK4()),
+        solvers.NoSquish(),
+        solvers.ExactFreeSplitting(),
     ],
     ids=type,
 )

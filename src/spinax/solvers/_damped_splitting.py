@@ -6,6 +6,7 @@ from .._components import Vec, product, scale
 from .._math import one_minus_exp_ratio
 from ..exact import principal_free_flow
 from ..models import ComponentBody, Damping, PrincipalAxes, split_damping
+from ._lie import unit_in_float32
 from ._splitting import AbstractSplitting
 
 
@@ -54,7 +55,7 @@ class DampedSplitting(AbstractSplitting):
             q, momentum, _ = principal_free_flow(principal.moments, q, momentum)(h)
         if split.linear is not None:
             momentum = _linear_damping(principal, split.linear, h / 2, momentum)
-        return principal.to_body(q, momentum)
+        return principal.to_body(unit_in_float32(q), momentum)  # float32: see unit_in_float32
 
 
 def _linear_damping(principal: PrincipalAxes, damping: Damping, delta, momentum: Vec) -> Vec:

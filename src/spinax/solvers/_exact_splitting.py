@@ -2,6 +2,7 @@
 
 from ..exact import free_flow
 from ..models import ComponentBody
+from ._lie import unit_in_float32
 from ._splitting import AbstractSplitting
 
 
@@ -22,4 +23,4 @@ class ExactFreeSplitting(AbstractSplitting):
 
     def drift(self, body: ComponentBody, h, q, momentum):
         q, momentum, _ = free_flow(body.inertia.principal, q, momentum)(h)
-        return q, momentum
+        return unit_in_float32(q), momentum  # float32: see unit_in_float32

@@ -5,6 +5,7 @@ from jaxtyping import Array, Float
 
 from .._components import Quat, Vec, materialised, sincos
 from ..models import ComponentBody
+from ._lie import unit_in_float32
 from ._splitting import AbstractSplitting
 
 # Miller et al.'s free-rotor sequence: body axis (0-based) and fraction of the step; LAMMPS
@@ -58,11 +59,12 @@ def no_squish_drift(
 ) -> tuple[Quat, Vec]:
     """The free rotor in body variables, in the body's principal frame (its inertia's
     ``principal``; for a full ``InertiaTensor`` ``q_p = q ⊗ q_bp``, ``L_p = q_bp* L q_bp`` and
-    back, nothing for a principal body frame)."""
+    back, nothing for a principal body frame). In float32, q is pulled back to unit norm
+    (``unit_in_float32``): the rotor's rounding moves |q| the same way every step."""
     principal = body.inertia.principal
     q, momentum = principal.to_principal(q, momentum)
     q, momentum = free_rotor(principal.inverse, h, q, momentum, substeps)
-    return principal.to_body(q, momentum)
+    return principal.to_body(unit_in_float32(q), momentum)
 
 
 class NoSquish(AbstractSplitting):
