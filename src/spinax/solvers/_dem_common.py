@@ -8,10 +8,8 @@ arithmetic beyond round-off. (For a q off the unit sphere a round trip scales ``
 ``|q|⁴``: schemes that convert every step keep q normalised, or work in the body frame as
 ``Buss`` does.)
 
-Staggered (leapfrog) schemes keep their half-step variables in ``solver_state`` together with
-the offset between the half step and the current whole step, so a step of a different length
-than the previous one (``SaveAt(ts=...)`` clipping, ``StepTo``) still kicks over the right
-interval, ``(h_prev + h) / 2``.
+The staggered (leapfrog) schemes share their start and half-step offset through
+``AbstractLeapfrog`` (``_leapfrog.py``).
 """
 
 from typing import Any

@@ -1,15 +1,13 @@
 """Omelyan (1998): leapfrog on body-frame ω with an implicit gyroscopic term and a Cayley update."""
 
-import diffrax as dfx
 import equinox as eqx
-import jax.numpy as jnp
 
 from .._components import axpy, dot, times_pure
 from ..models import ComponentState
-from ._base import AbstractRotationSolver, body_at, restart_if_jumped, step_size
+from ._leapfrog import AbstractLeapfrog
 
 
-class Omelyan(AbstractRotationSolver):
+class Omelyan(AbstractLeapfrog):
     """Omelyan's rigid-body leapfrog (I. P. Omelyan, Phys. Rev. E 58, 1169 (1998); Yade's
     ``rotAlgorithm='Omelyan1998'``):
 
@@ -28,8 +26,8 @@ class Omelyan(AbstractRotationSolver):
     heavy top), but on a chaotic top at h = 0.05 it grows slowly (about 13x over 1e5 steps with
     3 sweeps, 3-6x with 6-12), where NoSquish's does not.
 
-    The half-step ``ω_{n+½}`` lives in ``solver_state`` (its three components, with the offset
-    ``h/2`` of the last step, so unequal steps kick over ``(h_prev + h)/2``). The user sees
+    The half-step ``ω_{n+½}`` lives in ``solver_state`` (its three components; see
+    ``AbstractLeapfrog`` for the offset). The user sees
     synchronous values ``(q_n, ω_n)`` with ``ω_{n+1} = ω_{n+½} + (h/2) I⁻¹ (T_n − ω_{n+½} ×
     I ω_{n+½})``, a second-order estimate that is also the ω the torque sees at the next step.
     Start: ``init`` takes the half step backwards as del Valle et al. (2024) do,
@@ -49,24 +47,20 @@ class Omelyan(AbstractRotationSolver):
     def order(self, terms):
         return 2
 
-    def init(self, terms, t0, t1, y0: ComponentState, args):
-        return _omelyan_start(terms, t0, t1, y0, args)
+    def start(self, body, t, h, y0: ComponentState, args):
+        """``ω_{−½} = ω₀ − (h/2) ω̇(t₀, q₀, ω₀)``."""
+        return axpy(-h / 2, body.omega_dot(t, y0.q, y0.omega, args), y0.omega)
 
-    def step(self, terms, t0, t1, y0: ComponentState, args, solver_state, made_jump):
-        body, t = body_at(terms, t0, args)
+    def leap(self, body, t0, t1, h, y0: ComponentState, omega_old, offset, args):
         inertia = body.inertia
-        h = step_size(terms, t0, t1, y0)
-        omega_old, offset = restart_if_jumped(
-            made_jump, lambda: _omelyan_start(terms, t0, t1, y0, args), solver_state
-        )
-        torque = body.torque(t, y0.q, y0.omega, args)
+        torque = body.torque(t0, y0.q, y0.omega, args)
         delta = offset + h / 2
-        start = axpy(delta / 2, inertia.euler(omega_old, None), omega_old)
+        invariant = axpy(delta / 2, inertia.euler(omega_old, None), omega_old)
         if torque is not None:
-            start = axpy(delta, inertia.solve(torque), start)
+            invariant = axpy(delta, inertia.solve(torque), invariant)
         omega_half = omega_old
         for _ in range(self.iterations):
-            omega_half = axpy(delta / 2, inertia.euler(omega_half, None), start)
+            omega_half = axpy(delta / 2, inertia.euler(omega_half, None), invariant)
         a = (h * h / 16) * dot(omega_half, omega_half)
         reciprocal = 1 / (1 + a)
         rate = times_pure(y0.q, omega_half)
@@ -74,14 +68,4 @@ class Omelyan(AbstractRotationSolver):
             ((1 - a) * x + (h / 2) * r) * reciprocal for x, r in zip(y0.q, rate, strict=True)
         )
         omega1 = axpy(h / 2, inertia.euler(omega_half, torque), omega_half)
-        y1 = ComponentState(q1, omega1)
-        state = (omega_half, jnp.asarray(h / 2, offset.dtype))
-        return y1, None, dict(y0=y0, y1=y1), state, dfx.RESULTS.successful
-
-
-def _omelyan_start(terms, t0, t1, y0: ComponentState, args):
-    """``(ω_{−½}, h/2)`` with ``ω_{−½} = ω₀ − (h/2) ω̇(t₀, q₀, ω₀)``."""
-    body, t = body_at(terms, t0, args)
-    h = step_size(terms, t0, t1, y0)
-    omega_dot = body.omega_dot(t, y0.q, y0.omega, args)
-    return axpy(-h / 2, omega_dot, y0.omega), h / 2
+        return ComponentState(q1, omega1), omega_half

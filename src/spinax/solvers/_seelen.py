@@ -1,15 +1,12 @@
 """Seelen, Padding & Kuipers (2016): the improved PCDM leapfrog (reconstructed)."""
 
-import diffrax as dfx
-import jax.numpy as jnp
-
 from .._components import axpy, exp, multiply, rotate, scale
 from ..models import ComponentState
-from ._base import AbstractRotationSolver, body_at, restart_if_jumped, step_size
+from ._leapfrog import AbstractLeapfrog
 from ._lie import translate
 
 
-class Seelen(AbstractRotationSolver):
+class Seelen(AbstractLeapfrog):
     """**Reconstructed**: the improved quaternion integration scheme of L. J. H. Seelen,
     J. T. Padding & J. A. M. Kuipers, Acta Mech. (2016), doi 10.1007/s00707-016-1670-x.
     The step below was rebuilt from a third-party implementation labelled "improved PCDM
@@ -23,45 +20,29 @@ class Seelen(AbstractRotationSolver):
 
     Second order in q and ω (the solver battery measures it), one torque evaluation per step
     at the whole step, unit norm by construction. ``solver_state`` holds ``(q_{n+½}, ω_{n+½},
-    ω̇_n)`` (component tuples) and the offset ``δ`` of the half step after ``t_n``; for
-    unequal steps the predictor spans ``h − δ``. The user sees the synchronous predictor
-    ``(q'_n, ω'_n)``, the state the torque is evaluated at. Start: ``init`` takes the first
-    half step with the same predictor, ``ω_½ = ω₀ + (h/2) ω̇₀`` and
+    ω̇_n)`` (component tuples) and the offset ``δ`` of the half step after ``t_n``
+    (``AbstractLeapfrog``); for unequal steps the predictor spans ``h − δ``. The user sees the
+    synchronous predictor ``(q'_n, ω'_n)``, the state the torque is evaluated at. Start: ``init``
+    takes the first half step with the same predictor, ``ω_½ = ω₀ + (h/2) ω̇₀`` and
     ``q_½ = q₀ ⊗ Exp((h/2)(ω₀ + (h/4) ω̇₀))``.
     """
 
     def order(self, terms):
         return 2
 
-    def init(self, terms, t0, t1, y0: ComponentState, args):
-        return _seelen_start(terms, t0, t1, y0, args)
+    def start(self, body, t, h, y0: ComponentState, args):
+        """``(q_½, ω_½, ω̇₀)``: the predictor of step 1 over the first half step."""
+        omega_dot = body.omega_dot(t, y0.q, y0.omega, args)
+        q_half = translate(y0.q, scale(h / 2, axpy(h / 4, omega_dot, y0.omega)))
+        return q_half, axpy(h / 2, omega_dot, y0.omega), omega_dot
 
-    def step(self, terms, t0, t1, y0: ComponentState, args, solver_state, made_jump):
-        h = step_size(terms, t0, t1, y0)
-        q_half, omega_half, omega_dot, offset = restart_if_jumped(
-            made_jump, lambda: _seelen_start(terms, t0, t1, y0, args), solver_state
-        )
+    def leap(self, body, t0, t1, h, y0: ComponentState, staggered, offset, args):
+        q_half, omega_half, omega_dot = staggered
         span = h - offset
         q1 = translate(q_half, scale(span, axpy(span / 2, omega_dot, omega_half)))
         omega1 = axpy(span, omega_dot, omega_half)
-        body, t = body_at(terms, t1, args)
-        omega_dot = body.omega_dot(t, q1, omega1, args)
+        omega_dot = body.omega_dot(t1, q1, omega1, args)
         kick = span + h / 2
         rotation = exp(scale(kick, rotate(q1, omega1)))
-        state = (
-            multiply(rotation, q_half),
-            axpy(kick, omega_dot, omega_half),
-            omega_dot,
-            jnp.asarray(h / 2, offset.dtype),
-        )
-        y1 = ComponentState(q1, omega1)
-        return y1, None, dict(y0=y0, y1=y1), state, dfx.RESULTS.successful
-
-
-def _seelen_start(terms, t0, t1, y0: ComponentState, args):
-    """``(q_½, ω_½, ω̇₀, h/2)``: the predictor of step 1 over the first half step."""
-    body, t = body_at(terms, t0, args)
-    h = step_size(terms, t0, t1, y0)
-    omega_dot = body.omega_dot(t, y0.q, y0.omega, args)
-    q_half = translate(y0.q, scale(h / 2, axpy(h / 4, omega_dot, y0.omega)))
-    return q_half, axpy(h / 2, omega_dot, y0.omega), omega_dot, h / 2
+        staggered = (multiply(rotation, q_half), axpy(kick, omega_dot, omega_half), omega_dot)
+        return ComponentState(q1, omega1), staggered

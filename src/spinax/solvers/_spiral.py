@@ -1,12 +1,12 @@
 """SPIRAL (del Valle et al. 2024): synchronous and leapfrog forms."""
 
 import diffrax as dfx
-import jax.numpy as jnp
 
 from .._components import scale
 from ..models import ComponentState
-from ._base import AbstractRotationSolver, body_at, restart_if_jumped, step_size
+from ._base import AbstractRotationSolver
 from ._dem_common import explicit_start, ssprk3
+from ._leapfrog import AbstractLeapfrog
 from ._lie import translate
 
 
@@ -35,7 +35,7 @@ class Spiral(AbstractRotationSolver):
         return y1, None, dict(y0=y0, y1=y1), None, dfx.RESULTS.successful
 
 
-class SpiralLeapfrog(AbstractRotationSolver):
+class SpiralLeapfrog(AbstractLeapfrog):
     """SPIRAL, leapfrog form (del Valle et al. 2024; Yade's ``rotAlgorithm='delValle2023'``):
 
     ``ω_{n+½} = SSPRK3(ω_{n−½}; T_n, h)``, ``q_{n+1} = q_n ⊗ Exp(h ω_{n+½})``.
@@ -46,8 +46,8 @@ class SpiralLeapfrog(AbstractRotationSolver):
     over 1e5 steps of h = 0.05 on a chaotic top). q is second order and the staggered ω third
     order for torque-free or constant-body-torque problems, second order in general.
 
-    The half-step ``ω_{n+½}`` lives in ``solver_state`` (its three components, with the offset
-    ``h/2`` of the last step, so unequal steps kick over ``(h_prev + h)/2``).
+    The half-step ``ω_{n+½}`` lives in ``solver_state`` (its three components; see
+    ``AbstractLeapfrog`` for the offset).
     The user sees synchronous values: ``y_n = (q_n, ω_n)`` with ``ω_{n+1} = SSPRK3(ω_{n+½};
     T_n, h/2)`` (a second-order estimate; it is also the ω the torque sees at the next step).
 
@@ -59,26 +59,13 @@ class SpiralLeapfrog(AbstractRotationSolver):
     def order(self, terms):
         return 2
 
-    def init(self, terms, t0, t1, y0: ComponentState, args):
-        return _spiral_start(terms, t0, t1, y0, args)
-
-    def step(self, terms, t0, t1, y0: ComponentState, args, solver_state, made_jump):
-        body, t = body_at(terms, t0, args)
-        h = step_size(terms, t0, t1, y0)
-        omega_half, offset = restart_if_jumped(
-            made_jump, lambda: _spiral_start(terms, t0, t1, y0, args), solver_state
-        )
+    def start(self, body, t, h, y0: ComponentState, args):
+        """``ω_{−½}``: SSPRK3 half a step backwards from ``ω₀`` with the initial torque."""
         torque = body.torque(t, y0.q, y0.omega, args)
+        return ssprk3(body.inertia, y0.omega, torque, -h / 2)
+
+    def leap(self, body, t0, t1, h, y0: ComponentState, omega_half, offset, args):
+        torque = body.torque(t0, y0.q, y0.omega, args)
         omega_half = ssprk3(body.inertia, omega_half, torque, offset + h / 2)
         q1 = translate(y0.q, scale(h, omega_half))
-        y1 = ComponentState(q1, ssprk3(body.inertia, omega_half, torque, h / 2))
-        state = (omega_half, jnp.asarray(h / 2, offset.dtype))
-        return y1, None, dict(y0=y0, y1=y1), state, dfx.RESULTS.successful
-
-
-def _spiral_start(terms, t0, t1, y0: ComponentState, args):
-    """``(ω_{−½}, h/2)``: SSPRK3 half a step backwards from ``ω₀`` with the initial torque."""
-    body, t = body_at(terms, t0, args)
-    h = step_size(terms, t0, t1, y0)
-    torque = body.torque(t, y0.q, y0.omega, args)
-    return ssprk3(body.inertia, y0.omega, torque, -h / 2), h / 2
+        return ComponentState(q1, ssprk3(body.inertia, omega_half, torque, h / 2)), omega_half
