@@ -1,4 +1,4 @@
-"""The solvers' layout: ``ComponentState`` inside ``diffeqsolve``, the body through ``vf``.
+"""The solvers' layout: ``ComponentState`` inside ``diffeqsolve``, the body from the term.
 
 ``spinax.integrate`` converts a ``State`` once at entry and at saves; a user calling
 ``diffrax.diffeqsolve`` directly passes ``RigidBodyTerm(body)`` and a ``ComponentState``.
@@ -9,6 +9,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from diffrax._integrate import TermAndSolverIncompatible  # diffrax's error, not exported
 
 import spinax
 from spinax import quaternion, solvers
@@ -54,16 +55,28 @@ def test_a_spinax_solver_given_a_state_says_what_it_needs():
         dfx.diffeqsolve(spinax.RigidBodyTerm(BODY), solvers.NoSquish(), 0.0, 0.1, 0.01, STATE0)
 
 
-def test_a_structure_aware_solver_needs_a_rigid_body_term():
+@pytest.mark.parametrize("solver", [solvers.NoSquish(), solvers.LieEuler(), solvers.Omelyan()])
+def test_a_structure_aware_solver_declares_its_term(solver):
+    """``term_structure`` is ``AbstractBodyTerm``: diffrax refuses a plain ``ODETerm`` with its
+    own error before stepping, and the body term passes its check."""
+    y0 = spinax.ComponentState.from_state(STATE0)
+    assert solver.term_structure is spinax.dynamics.AbstractBodyTerm
+    assert isinstance(spinax.RigidBodyTerm(BODY), solver.term_structure)
+    term = dfx.ODETerm(lambda t, y, args: y)
+    with pytest.raises(TermAndSolverIncompatible, match="AbstractBodyTerm"):
+        dfx.diffeqsolve(term, solver, 0.0, 0.1, 0.01, y0)
+
+
+def test_a_solver_stepped_by_hand_on_another_term_says_what_it_needs():
     term = dfx.ODETerm(lambda t, y, args: y)
     y0 = spinax.ComponentState.from_state(STATE0)
-    with pytest.raises(ValueError, match="RigidBodyTerm"):
-        dfx.diffeqsolve(term, solvers.NoSquish(), 0.0, 0.1, 0.01, y0)
+    with pytest.raises(ValueError, match=r"needs a spinax\.RigidBodyTerm"):
+        solvers.NoSquish().init(term, 0.0, 0.1, y0, None)
 
 
 def test_backward_runs_see_physical_time():
-    # A time-dependent torque read through BodyQuery: stepping back from t = 1 must undo the
-    # forward run (to the method's error) only if the torque is evaluated at physical times.
+    # A time-dependent torque read through the term's body_at: stepping back from t = 1 must undo
+    # the forward run (to the method's error) only if the torque is evaluated at physical times.
     drive = spinax.TorqueFunction(
         lambda t, state, args: jnp.sin(3 * t) * jnp.ones_like(state.omega)
     )

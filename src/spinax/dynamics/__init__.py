@@ -2,12 +2,12 @@
 
 from ._imex import DampingTerm as DampingTerm
 from ._imex import imex_terms as imex_terms
-from ._term import BodyQuery as BodyQuery
+from ._term import AbstractBodyTerm as AbstractBodyTerm
 from ._term import RigidBodyTerm as RigidBodyTerm
 from ._vector_field import vector_field as vector_field
 
 __all__ = [
-    "BodyQuery",
+    "AbstractBodyTerm",
     "DampingTerm",
     "RigidBodyTerm",
     "imex_terms",

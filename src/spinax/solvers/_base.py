@@ -6,10 +6,11 @@ from typing import Any, ClassVar
 import diffrax as dfx
 import jax
 import jax.numpy as jnp
+from diffrax._term import WrapTerm  # not exported; how diffeqsolve hands a solver its terms
 from jaxtyping import Array, Float, Real
 
 from .._components import Vec, axpy
-from ..dynamics import BodyQuery
+from ..dynamics import AbstractBodyTerm
 from ..models import AbstractDiagonalInertia, ComponentBody, ComponentState
 from ..models._inertia_components import Torque
 from ._interpolation import SlerpInterpolation
@@ -18,16 +19,19 @@ from ._interpolation import SlerpInterpolation
 class AbstractRotationSolver(dfx.AbstractSolver):
     """A one-step method for ``y = ComponentState(q, ω)`` on a ``spinax.RigidBodyTerm``.
 
+    ``term_structure`` is ``spinax.dynamics.AbstractBodyTerm`` (what ``RigidBodyTerm`` is), so
+    ``diffrax.diffeqsolve`` refuses any other term with its own ``TermAndSolverIncompatible``.
+
     The state is the structure of arrays that ``spinax.integrate`` steps (four arrays for
     ``q``, three for ``ω``, each of the batch's shape); to call ``diffrax.diffeqsolve``
     directly, pass ``RigidBodyTerm(body)`` and ``ComponentState.from_state(state0)`` and read
     ``sol.ys.to_state()``. Subclasses give ``step`` and ``order``; the dense output is
     ``SlerpInterpolation`` (q stays on the unit sphere between steps). The step is always
-    ``terms.contr(t0, t1)`` and the body and physical time come from ``body_at``, so backward
-    time (diffrax negates the times and wraps the term) works unchanged.
+    ``terms.contr(t0, t1)`` and the body and physical time come from ``body_at`` (read from the
+    term), so backward time (diffrax negates the times and wraps the term) works unchanged.
     """
 
-    term_structure: ClassVar = dfx.AbstractTerm
+    term_structure: ClassVar = AbstractBodyTerm
     interpolation_cls: ClassVar = SlerpInterpolation
 
     def init(self, terms, t0, t1, y0: ComponentState, args: Any) -> Any:
@@ -37,28 +41,28 @@ class AbstractRotationSolver(dfx.AbstractSolver):
         return terms.vf(t0, y0, args)
 
 
-def body_at(terms, t: Real[Array, ""], args: Any) -> tuple[ComponentBody, Real[Array, ""]]:
+def body_at(terms, t: Real[Array, ""]) -> tuple[ComponentBody, Real[Array, ""]]:
     """The body behind ``terms`` and the physical time of the solver's time ``t``.
 
-    Asked through the term's public ``vf`` (``spinax.dynamics.BodyQuery``), so diffrax's time
-    wrapping of backward runs applies as it does to any evaluation.
+    Read from the term itself (``AbstractBodyTerm.body_at``). ``diffrax.diffeqsolve`` hands
+    the solver each term wrapped as ``WrapTerm(term, direction)`` (the times of a backward run
+    negated, ``direction = −1``), whose ``vf`` evaluates the inner term at ``t · direction``;
+    the same product gives the physical time here.
 
     Raises:
-        ValueError: if ``terms`` is not a ``spinax.RigidBodyTerm`` (possibly wrapped).
+        ValueError: if ``terms`` is not an ``AbstractBodyTerm`` such as ``spinax.RigidBodyTerm``
+            (possibly wrapped). ``diffeqsolve`` has already refused such a term, from the
+            solver's ``term_structure``; this is for ``init``/``step`` called by hand.
     """
-    try:
-        found = terms.vf(t, BodyQuery(), args)
-    except Exception as error:
-        raise ValueError(
-            "this solver needs a spinax.RigidBodyTerm (it uses the body's inertia and torque); "
-            f"got {type(terms).__name__}"
-        ) from error
-    if not (isinstance(found, tuple) and isinstance(found[0], ComponentBody)):
+    while isinstance(terms, WrapTerm):
+        t = t * terms.direction
+        terms = terms.term
+    if not isinstance(terms, AbstractBodyTerm):
         raise ValueError(
             "this solver needs a spinax.RigidBodyTerm (it uses the body's inertia and torque); "
             f"got {type(terms).__name__}"
         )
-    return found
+    return terms.body_at(t)
 
 
 def step_size(terms, t0, t1, y0: ComponentState) -> Float[Array, ""]:

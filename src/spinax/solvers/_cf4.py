@@ -23,9 +23,9 @@ class CommutatorFree4(AbstractRotationSolver):
         return 4
 
     def step(self, terms, t0, t1, y0: ComponentState, args, solver_state, made_jump):
-        body, t_start = body_at(terms, t0, args)
-        t_half = body_at(terms, t0 + (t1 - t0) / 2, args)[1]
-        t_end = body_at(terms, t1, args)[1]
+        body, t_start = body_at(terms, t0)
+        t_half = body_at(terms, t0 + (t1 - t0) / 2)[1]
+        t_end = body_at(terms, t1)[1]
         h = step_size(terms, t0, t1, y0)
         q0, w0 = y0.q, y0.omega
         a1 = body.omega_dot(t_start, q0, w0, args)

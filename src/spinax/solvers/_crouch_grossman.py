@@ -29,16 +29,16 @@ class CrouchGrossman3(AbstractRotationSolver):
         return 3
 
     def step(self, terms, t0, t1, y0: ComponentState, args, solver_state, made_jump):
-        body, t_start = body_at(terms, t0, args)
+        body, t_start = body_at(terms, t0)
         h = step_size(terms, t0, t1, y0)
         dt = t1 - t0
         q0, w1 = y0.q, y0.omega
         a1 = body.omega_dot(t_start, q0, w1, args)
         q2, w2 = translate(q0, scale(h * _A21, w1)), axpy(h * _A21, a1, w1)
-        a2 = body.omega_dot(body_at(terms, t0 + _C2 * dt, args)[1], q2, w2, args)
+        a2 = body.omega_dot(body_at(terms, t0 + _C2 * dt)[1], q2, w2, args)
         q3 = translate(translate(q0, scale(h * _A31, w1)), scale(h * _A32, w2))
         w3 = tuple(w + h * (_A31 * a + _A32 * b) for w, a, b in zip(w1, a1, a2, strict=True))
-        a3 = body.omega_dot(body_at(terms, t0 + _C3 * dt, args)[1], q3, w3, args)
+        a3 = body.omega_dot(body_at(terms, t0 + _C3 * dt)[1], q3, w3, args)
         q1 = q0
         for b, w in ((_B1, w1), (_B2, w2), (_B3, w3)):
             q1 = translate(q1, scale(h * b, w))

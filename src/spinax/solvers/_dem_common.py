@@ -31,7 +31,7 @@ def explicit_start(
         ``(body, h, T^B, ω̇^B)``: the body, the signed step ``h`` (from ``terms.contr``), the
         body-frame torque at ``(t0, q0, ω0)`` and Euler's ``ω̇ = I⁻¹(T − ω × Iω)`` there.
     """
-    body, t = body_at(terms, t0, args)
+    body, t = body_at(terms, t0)
     torque = body.torque(t, y0.q, y0.omega, args)
     h = step_size(terms, t0, t1, y0)
     return body, h, torque, body.inertia.euler(y0.omega, torque)

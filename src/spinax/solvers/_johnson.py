@@ -32,7 +32,7 @@ class Johnson(AbstractRotationSolver):
         return 1
 
     def step(self, terms, t0, t1, y0: ComponentState, args, solver_state, made_jump):
-        body, _ = body_at(terms, t0, args)
+        body, _ = body_at(terms, t0)
         inertia = body.inertia
         h = step_size(terms, t0, t1, y0)
         momentum = momentum_global(inertia, y0.q, y0.omega)
@@ -47,7 +47,7 @@ class Johnson(AbstractRotationSolver):
         k4 = rate(axpy(h / 2, k3, y0.q))
         increment = tuple(a + 2 * b + 2 * c + d for a, b, c, d in zip(k1, k2, k3, k4, strict=True))
         q1 = normalise(axpy(h / 12, increment, y0.q))
-        t = body_at(terms, t1, args)[1]
+        t = body_at(terms, t1)[1]
         omega = omega_from_momentum(inertia, q1, momentum)
         momentum = kick(momentum, torque_global(body, t, q1, omega, args), h)
         y1 = ComponentState(q1, omega_from_momentum(inertia, q1, momentum))

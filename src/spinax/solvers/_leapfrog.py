@@ -62,7 +62,7 @@ class AbstractLeapfrog(AbstractRotationSolver):
         """
 
     def init(self, terms, t0, t1, y0: ComponentState, args: Any) -> tuple[PyTree, Array]:
-        body, t = body_at(terms, t0, args)
+        body, t = body_at(terms, t0)
         h = step_size(terms, t0, t1, y0)
         return self.start(body, t, h, y0, args), h / 2
 
@@ -70,8 +70,8 @@ class AbstractLeapfrog(AbstractRotationSolver):
         staggered, offset = restart_if_jumped(
             made_jump, lambda: self.init(terms, t0, t1, y0, args), solver_state
         )
-        body, t_start = body_at(terms, t0, args)
-        t_end = body_at(terms, t1, args)[1]
+        body, t_start = body_at(terms, t0)
+        t_end = body_at(terms, t1)[1]
         h = step_size(terms, t0, t1, y0)
         y1, staggered = self.leap(body, t_start, t_end, h, y0, staggered, offset, args)
         state = (staggered, jnp.asarray(h / 2, offset.dtype))

@@ -22,7 +22,7 @@ class LieEuler(AbstractRotationSolver):
         return 1
 
     def step(self, terms, t0, t1, y0: ComponentState, args, solver_state, made_jump):
-        body, t = body_at(terms, t0, args)
+        body, t = body_at(terms, t0)
         h = step_size(terms, t0, t1, y0)
         q1 = translate(y0.q, scale(h, y0.omega))
         omega1 = axpy(h, body.omega_dot(t, y0.q, y0.omega, args), y0.omega)

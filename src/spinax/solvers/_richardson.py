@@ -41,7 +41,7 @@ class Richardson(AbstractRotationSolver):
         return _torque_global(terms, t0, y0, args)
 
     def step(self, terms, t0, t1, y0: ComponentState, args, solver_state, made_jump):
-        body, _ = body_at(terms, t0, args)
+        body, _ = body_at(terms, t0)
         inertia = body.inertia
         h = step_size(terms, t0, t1, y0)
         torque = restart_if_jumped(
@@ -65,5 +65,5 @@ class Richardson(AbstractRotationSolver):
 
 def _torque_global(terms, t, y: ComponentState, args):
     """``T^G = R T^B(t, q, ω)`` at the solver time ``t`` (``None`` for a torque-free body)."""
-    body, t_physical = body_at(terms, t, args)
+    body, t_physical = body_at(terms, t)
     return torque_global(body, t_physical, y.q, y.omega, args)

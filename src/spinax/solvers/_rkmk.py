@@ -39,7 +39,7 @@ def rkmk_step(
     components 1-3 (component 0 is zero) and the ω gap in ω's, so diffrax's controllers weigh
     it like any other component. It is ``None`` when the tableau's error weights are all zero.
     """
-    body, t_start = body_at(terms, t0, args)
+    body, t_start = body_at(terms, t0)
     h = step_size(terms, t0, t1, y0)
     ks_sigma, ks_omega = [], []
     for i, c_i in enumerate(np.concatenate([[0.0], tableau.c])):
@@ -50,7 +50,7 @@ def rkmk_step(
             sigma = _weighted_sum(h, a, ks_sigma)
             omega_i = add(y0.omega, _weighted_sum(h, a, ks_omega))
             q_i, k_sigma = translate(y0.q, sigma), dexpinv(sigma, omega_i)
-            t_i = body_at(terms, t0 + float(c_i) * (t1 - t0), args)[1]
+            t_i = body_at(terms, t0 + float(c_i) * (t1 - t0))[1]
         ks_sigma.append(k_sigma)
         ks_omega.append(body.omega_dot(t_i, q_i, omega_i, args))
 

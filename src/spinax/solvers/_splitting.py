@@ -45,11 +45,11 @@ class AbstractSplitting(AbstractRotationSolver):
     kick = staticmethod(kick)  # L^B ← L^B + δ T^B
 
     def init(self, terms, t0, t1, y0: ComponentState, args: Any) -> Torque:
-        body, t = body_at(terms, t0, args)
+        body, t = body_at(terms, t0)
         return self.kick_torque(body, t, y0.q, y0.omega, args)
 
     def step(self, terms, t0, t1, y0: ComponentState, args, solver_state, made_jump):
-        body, t = body_at(terms, t0, args)
+        body, t = body_at(terms, t0)
         torque = restart_if_jumped(
             made_jump, lambda: self.kick_torque(body, t, y0.q, y0.omega, args), solver_state
         )
@@ -62,7 +62,7 @@ class AbstractSplitting(AbstractRotationSolver):
             momentum = self.kick(momentum, torque, w * h / 2)
             q, momentum = self.drift(body, w * h, q, momentum)
             omega = body.inertia.solve(momentum)
-            torque = self.kick_torque(body, body_at(terms, t_end, args)[1], q, omega, args)
+            torque = self.kick_torque(body, body_at(terms, t_end)[1], q, omega, args)
             momentum = self.kick(momentum, torque, w * h / 2)
         y1 = ComponentState(q, body.inertia.solve(momentum))
         return y1, None, dict(y0=y0, y1=y1), torque, dfx.RESULTS.successful

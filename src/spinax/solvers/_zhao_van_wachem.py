@@ -32,7 +32,7 @@ class ZhaoVanWachem(AbstractRotationSolver):
         body, h, _, omega_dot = explicit_start(terms, t0, t1, y0, args)
         omega_half = axpy(h / 2, omega_dot, y0.omega)
         q_half = translate(y0.q, scale(h / 2, axpy(h / 4, omega_dot, y0.omega)))
-        t_half = body_at(terms, (t0 + t1) / 2, args)[1]
+        t_half = body_at(terms, (t0 + t1) / 2)[1]
         omega_dot_half = body.omega_dot(t_half, q_half, omega_half, args)
         rotation = exp(scale(h, rotate(q_half, omega_half)))
         y1 = ComponentState(multiply(rotation, y0.q), axpy(h, omega_dot_half, y0.omega))
