@@ -14,10 +14,10 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
-from jaxtyping import Array, ArrayLike, Float, PyTree, Real
+from jaxtyping import Array, ArrayLike, Float, Int, PyTree, Real
 
 from . import _components
-from ._components import Vec
+from ._components import Quat, Vec
 from ._integrate._checks import (
     check_body_dtypes,
     check_stepped_batch,
@@ -34,24 +34,41 @@ _FRAMES = ("body", "global")
 _NON_ZERO = ("a non-zero step (dt != 0)", lambda xp, x: x != 0)
 
 
+class MomentumState(eqx.Module):
+    """What the kick–drift–kick splittings step: ``q`` and the body angular momentum.
+
+    Attributes:
+        q: the four components of ``q = q^GB``, each ``(*batch,)``.
+        momentum: the three components of ``L^B = I ω^B``, each ``(*batch,)``.
+    """
+
+    q: Quat
+    momentum: Vec
+
+
 class StepperState(eqx.Module):
     """Where a ``Stepper`` run stands: a pytree, so it can be a ``lax.scan`` carry.
 
     Attributes:
-        y: the state in the solvers' layout, ``ComponentState(q, ω)`` (each component of the
-            batch's shape; ``ω`` body frame). For leapfrog schemes these are the synchronous
-            values the solver reports at the step ends; the staggered ones are in
-            ``solver_state``.
-        t: the current time, ``t0 + n·dt`` (not a running sum, so no round-off builds up).
+        y: the variables the solver steps, each component of the batch's shape: for the
+            kick–drift–kick splittings ``MomentumState(q, L^B)`` (what their kicks and drifts
+            act on), for every other solver ``ComponentState(q, ω^B)`` (for the leapfrog
+            schemes the synchronous values at the step ends; the staggered ones are in
+            ``solver_state``). ``Stepper.state`` gives ``State(q, ω)`` either way.
+        t: the current time, ``t0 + n·dt + fraction·dt`` (not a running sum, so no round-off
+            builds up).
         t0: the start time.
-        n: the number of steps of ``dt`` taken (a float: ``drift`` may take fractions).
+        n: the number of whole steps of ``dt`` taken (an int32 count).
+        fraction: the part of a step that drifts of a fraction of ``dt`` have taken beyond
+            ``n``, in ``[−½, ½]`` (zero after whole steps).
         solver_state: the solver's own carried state (``solver.init``'s, then ``step``'s).
     """
 
-    y: ComponentState
+    y: ComponentState | MomentumState
     t: Real[Array, ""]
     t0: Real[Array, ""]
-    n: Real[Array, ""]
+    n: Int[Array, ""]
+    fraction: Real[Array, ""]
     solver_state: PyTree
 
 
@@ -84,6 +101,8 @@ class Stepper(eqx.Module):
     the caller's torque law, and equals ``integrate`` with that law as the body's torque to
     round-off. In this mode only the body's inertia is used (and, for ``DampedSplitting``, its
     damping laws, which its drift takes exactly); the body's other torques are ``step``'s.
+    The run's state holds what the solver steps (``StepperState.y``): for the splittings ``q``
+    and ``L^B``, so kicks, drifts and steps convert nothing, and ``state`` gives ``ω = I⁻¹ L``.
     ``kick`` and ``drift`` leave ``solver_state`` alone: to go back to ``step`` after them,
     start again with ``init(stepper.state(s), s.t)``.
 
@@ -166,9 +185,11 @@ class Stepper(eqx.Module):
             raise ValueError(f"Stepper.init: {error}") from None
         t0 = jnp.asarray(t0)
         y0 = ComponentState.from_state(state0)
-        n = jnp.zeros((), dtype)
-        solver_state = self.solver.init(self.term, t0, self._time(t0, n + 1), y0, args)
-        return StepperState(y0, t0, t0, n, solver_state)
+        n, fraction = jnp.zeros((), jnp.int32), jnp.zeros((), dtype)
+        solver_state = self.solver.init(self.term, t0, self._time(t0, n + 1, fraction), y0, args)
+        if isinstance(self.solver, AbstractSplitting):
+            y0 = MomentumState(y0.q, self.term.components.inertia.apply(y0.omega))
+        return StepperState(y0, t0, t0, n, fraction, solver_state)
 
     def step(self, s: StepperState, args: Any = None) -> StepperState:
         """One step of ``dt`` with the body's torque law: ``solver.step`` from ``s.t``.
@@ -177,16 +198,35 @@ class Stepper(eqx.Module):
             ValueError: if ``s`` is not a ``StepperState`` (from ``init``, which checks the
                 state; a body that goes bad mid-run is NaN from then on, in itself only).
         """
-        _check_stepper_state(s, "step")
+        self._check(s, "step")
         n = s.n + 1
-        t1 = self._time(s.t0, n)
-        y1, _, _, solver_state, _ = self.solver.step(
-            self.term, s.t, t1, s.y, args, s.solver_state, False
-        )
-        return StepperState(y1, t1, s.t0, n, solver_state)
+        t1 = self._time(s.t0, n, s.fraction)
+        if isinstance(s.y, MomentumState):
+            # the splitting's own step on (q, L^B): no ω in between
+            q, momentum, solver_state = self.solver.advance(
+                self.term,
+                s.t,
+                t1,
+                self.term.contr(s.t, t1),
+                s.y.q,
+                s.y.momentum,
+                s.solver_state,
+                args,
+            )
+            y1 = MomentumState(q, momentum)
+        else:
+            y1, _, _, solver_state, _ = self.solver.step(
+                self.term, s.t, t1, s.y, args, s.solver_state, False
+            )
+        return StepperState(y1, t1, s.t0, n, s.fraction, solver_state)
 
     def state(self, s: StepperState) -> State:
         """The synchronous ``State(q, ω)`` at ``s.t`` (``q (*batch, 4)``, ``ω (*batch, 3)``)."""
+        self._check(s, "state")
+        if isinstance(s.y, MomentumState):
+            return ComponentState(
+                s.y.q, self.term.components.inertia.solve(s.y.momentum)
+            ).to_state()
         return s.y.to_state()
 
     def kick(
@@ -213,13 +253,12 @@ class Stepper(eqx.Module):
                 infinite entries, naming the batch index. Traced, a bad ``fraction`` makes every
                 body NaN, a bad torque only its own body.
         """
-        _check_stepper_state(s, "kick")
+        self._check(s, "kick")
         splitting = self._splitting()
-        torque_body = self._torque_body(s.y, torque, frame)
-        inertia = self.term.components.inertia
+        torque_body = self._torque_body(s.y.q, torque, frame)
         delta = _checked_fraction(fraction, self.dt.dtype, "kick") * self.dt
-        momentum = splitting.kick(inertia.apply(s.y.omega), torque_body, delta)
-        return eqx.tree_at(lambda x: x.y, s, ComponentState(s.y.q, inertia.solve(momentum)))
+        momentum = splitting.kick(s.y.momentum, torque_body, delta)
+        return eqx.tree_at(lambda x: x.y, s, MomentumState(s.y.q, momentum))
 
     def drift(self, s: StepperState, fraction: Real[ArrayLike, ""] = 1.0) -> StepperState:
         """The splitting's free part (its ``drift``) over ``fraction·dt``; time advances by it.
@@ -228,19 +267,37 @@ class Stepper(eqx.Module):
             ValueError: for a solver that is not a kick–drift–kick splitting, or a
                 non-finite ``fraction`` (traced: every body NaN).
         """
-        _check_stepper_state(s, "drift")
+        self._check(s, "drift")
         splitting = self._splitting()
-        body = self.term.components
         fraction = _checked_fraction(fraction, self.dt.dtype, "drift")
-        momentum = body.inertia.apply(s.y.omega)
-        q, momentum = splitting.drift(body, fraction * self.dt, s.y.q, momentum)
-        n = s.n + fraction
-        y = ComponentState(q, body.inertia.solve(momentum))
-        return StepperState(y, self._time(s.t0, n), s.t0, n, s.solver_state)
+        q, momentum = splitting.drift(self.term.components, fraction * self.dt, s.y.q, s.y.momentum)
+        # whole steps go to the count; the rest (exact: |total − round(total)| ≤ ½) is kept
+        total = s.fraction + fraction.astype(s.fraction.dtype)
+        whole = jnp.round(total)
+        n, rest = s.n + whole.astype(s.n.dtype), total - whole
+        t = self._time(s.t0, n, rest)
+        return StepperState(MomentumState(q, momentum), t, s.t0, n, rest, s.solver_state)
 
-    def _time(self, t0: Real[Array, ""], n: Real[Array, ""]) -> Real[Array, ""]:
-        """``t0 + n·dt`` in the time's dtype."""
-        return t0 + n * self.dt.astype(t0.dtype)
+    def _time(
+        self, t0: Real[Array, ""], n: Int[Array, ""], fraction: Real[Array, ""]
+    ) -> Real[Array, ""]:
+        """``t0 + n·dt + fraction·dt`` in the time's dtype: counted, not accumulated, so after
+        ``n`` whole steps it is ``t0 + n·dt`` to the rounding of one product and one sum."""
+        dt = self.dt.astype(t0.dtype)
+        return t0 + n.astype(t0.dtype) * dt + fraction * dt
+
+    def _check(self, s: StepperState, method: str) -> None:
+        """``ValueError`` unless ``s`` is a ``StepperState`` of this Stepper's solver kind."""
+        if not isinstance(s, StepperState):
+            raise ValueError(
+                f"Stepper.{method}: s must be a StepperState (from Stepper.init); got {type(s)}"
+            )
+        own = MomentumState if isinstance(self.solver, AbstractSplitting) else ComponentState
+        if not isinstance(s.y, own):
+            raise ValueError(
+                f"Stepper.{method}: s is from a Stepper of another kind of solver (its y is a "
+                f"{type(s.y).__name__}, {type(self.solver).__name__} steps a {own.__name__})"
+            )
 
     def _splitting(self) -> AbstractSplitting:
         if not isinstance(self.solver, AbstractSplitting):
@@ -251,17 +308,18 @@ class Stepper(eqx.Module):
             )
         return self.solver
 
-    def _torque_body(self, y: ComponentState, torque, frame: str) -> Vec:
-        """The caller's torque as body-frame components of the state's batch shape."""
+    def _torque_body(self, q: Quat, torque, frame: str) -> Vec:
+        """The caller's torque as body-frame components of the state's batch shape (``q``:
+        the current orientation's components)."""
         if frame not in _FRAMES:
             raise ValueError(f"Stepper.kick: frame must be 'body' or 'global'; got {frame!r}")
-        batch = jnp.shape(y.omega[0])
+        batch = jnp.shape(q[0])
         if isinstance(torque, tuple):
             if len(torque) != 3:
                 raise ValueError(
                     f"Stepper.kick: torque components must be three arrays; got {len(torque)}"
                 )
-            components = tuple(_float_torque(x, y.omega[0].dtype) for x in torque)
+            components = tuple(_float_torque(x, q[0].dtype) for x in torque)
             try:
                 leading = jnp.broadcast_shapes(*(jnp.shape(x) for x in components))
             except ValueError:
@@ -270,7 +328,7 @@ class Stepper(eqx.Module):
                     f"shapes {[jnp.shape(x) for x in components]}"
                 ) from None
         else:
-            torque = _float_torque(torque, y.omega[0].dtype)
+            torque = _float_torque(torque, q[0].dtype)
             if torque.ndim == 0 or torque.shape[-1] != 3:
                 raise ValueError(
                     f"Stepper.kick: torque must have shape (..., 3); got {torque.shape}"
@@ -289,15 +347,8 @@ class Stepper(eqx.Module):
         components = tuple(jnp.broadcast_to(x, batch) for x in components)
         components = _finite_torque(components)
         if frame == "global":
-            return _components.rotate_inverse(y.q, components)
+            return _components.rotate_inverse(q, components)
         return components
-
-
-def _check_stepper_state(s: StepperState, method: str) -> None:
-    if not isinstance(s, StepperState):
-        raise ValueError(
-            f"Stepper.{method}: s must be a StepperState (from Stepper.init); got {type(s)}"
-        )
 
 
 def _checked_fraction(fraction: Real[ArrayLike, ""], dtype, method: str) -> Real[Array, ""]:

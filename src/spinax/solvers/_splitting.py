@@ -54,7 +54,19 @@ class AbstractSplitting(AbstractRotationSolver):
             made_jump, lambda: self.kick_torque(body, t, y0.q, y0.omega, args), solver_state
         )
         h = step_size(terms, t0, t1, y0)
-        q, momentum = y0.q, body.inertia.apply(y0.omega)
+        momentum = body.inertia.apply(y0.omega)
+        q, momentum, torque = self.advance(terms, t0, t1, h, y0.q, momentum, torque, args)
+        y1 = ComponentState(q, body.inertia.solve(momentum))
+        return y1, None, dict(y0=y0, y1=y1), torque, dfx.RESULTS.successful
+
+    def advance(
+        self, terms, t0, t1, h: Float[Array, ""], q: Quat, momentum: Vec, torque: Torque, args: Any
+    ) -> tuple[Quat, Vec, Torque]:
+        """One step of ``h`` on the splitting's own variables ``(q, L^B)``, from the opening
+        kick's ``torque``; returns ``(q₁, L₁, T)`` with ``T`` the closing kick's torque (the
+        next step's opening one). ``step`` is this between ``L = I ω`` and ``ω = I⁻¹ L``;
+        ``spinax.Stepper`` steps ``(q, L^B)`` with it directly."""
+        body = body_at(terms, t0)[0]
         elapsed = 0.0
         for k, w in enumerate(self.weights):
             elapsed += w
@@ -64,5 +76,4 @@ class AbstractSplitting(AbstractRotationSolver):
             omega = body.inertia.solve(momentum)
             torque = self.kick_torque(body, body_at(terms, t_end)[1], q, omega, args)
             momentum = self.kick(momentum, torque, w * h / 2)
-        y1 = ComponentState(q, body.inertia.solve(momentum))
-        return y1, None, dict(y0=y0, y1=y1), torque, dfx.RESULTS.successful
+        return q, momentum, torque
