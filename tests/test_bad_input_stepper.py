@@ -143,3 +143,17 @@ def test_step_kick_and_drift_need_a_stepper_state(kicking):
     ):
         with pytest.raises(ValueError, match=rf"^Stepper\.{method}: s must be a StepperState"):
             call()
+
+
+def test_a_state_of_another_kind_of_solver_is_a_value_error(kicking):
+    """A splitting's run holds ``(q, L^B)``, every other solver's ``(q, ω)``: a state from
+    one kind given to the other is named, not stepped as the wrong variables."""
+    stepper, s = kicking
+    other = spinax.Stepper(solvers.RK4(), BODY, 0.05)
+    for call in (
+        lambda: other.step(s),
+        lambda: other.state(s),
+        lambda: stepper.step(other.init(_batch())),
+    ):
+        with pytest.raises(ValueError, match="another kind of solver"):
+            call()
