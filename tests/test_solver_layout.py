@@ -74,6 +74,44 @@ def test_a_solver_stepped_by_hand_on_another_term_says_what_it_needs():
         solvers.NoSquish().init(term, 0.0, 0.1, y0, None)
 
 
+class _Shifted(spinax.dynamics.AbstractBodyTerm):
+    """A clock on a body term: its time ``τ`` is the physical time ``τ + shift`` (as a counted
+    clock maps a step index to a time), in ``vf`` and in ``body_at`` alike."""
+
+    term: spinax.RigidBodyTerm
+    shift: jax.Array
+
+    def vf(self, t, y, args):
+        return self.term.vf(t + self.shift, y, args)
+
+    def contr(self, t0, t1, **kwargs):
+        return self.term.contr(t0, t1)
+
+    def prod(self, vf, control):
+        return self.term.prod(vf, control)
+
+    def body_at(self, t):
+        return self.term.body_at(t + self.shift)
+
+
+def test_a_term_with_its_own_clock_gives_the_solvers_its_physical_time():
+    """A wrapper that subclasses ``AbstractBodyTerm`` passes diffrax's term check, and the
+    torque sees its physical time: τ in [0, 0.2] is integrate's run over [1, 1.2]."""
+    drive = spinax.TorqueFunction(
+        lambda t, state, args: jnp.sin(3 * t) * jnp.ones_like(state.omega)
+    )
+    body = spinax.RigidBody(BODY.inertia, drive)
+    y0 = spinax.ComponentState.from_state(STATE0)
+
+    def run(shift):  # one compilation: the shift is an array leaf of the term
+        term = _Shifted(spinax.RigidBodyTerm(body), jnp.asarray(shift))
+        return dfx.diffeqsolve(term, solvers.LieEuler(), 0.0, 0.2, 0.01, y0).ys.to_state().q[-1]
+
+    ref = spinax.integrate(body, STATE0, 1.0, 1.2, 0.01, solver=solvers.LieEuler()).ys.q[-1]
+    np.testing.assert_allclose(run(1.0), ref, rtol=0, atol=1e-12)
+    assert float(jnp.max(jnp.abs(run(0.0) - ref))) > 1e-3  # the time reaches the torque
+
+
 def test_backward_runs_see_physical_time():
     # A time-dependent torque read through the term's body_at: stepping back from t = 1 must undo
     # the forward run (to the method's error) only if the torque is evaluated at physical times.
