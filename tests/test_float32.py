@@ -113,6 +113,7 @@ def test_float32_refuses_more_steps_than_it_can_count():
         solvers.Renormalise(solvers.RK4()),
         solvers.NoSquish(),
         solvers.ExactFreeSplitting(),
+        solvers.Omelyan(),
     ],
     ids=type,
 )

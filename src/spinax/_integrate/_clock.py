@@ -29,6 +29,8 @@ import jax.numpy as jnp
 import jax.tree_util as jtu
 from jaxtyping import Array, Real
 
+from ..dynamics import AbstractBodyTerm
+
 # The most steps a float32 counted clock can count (every integer up to 2**24 is exact).
 MAX_FLOAT32_STEPS = 2**24
 
@@ -106,12 +108,28 @@ class CountedTerm(dfx.AbstractTerm):
         return self.term.vf_prod(self.clock.time(t), y, args, control)
 
 
+class CountedBodyTerm(CountedTerm, AbstractBodyTerm):
+    """A ``CountedTerm`` around a body term: still the term the spinax solvers declare, with
+    the body read at the physical time of ``τ``."""
+
+    term: AbstractBodyTerm
+
+    def body_at(self, t):
+        return self.term.body_at(self.clock.time(t))
+
+
+def _counted(term: dfx.AbstractTerm, clock: CountedClock) -> CountedTerm:
+    if isinstance(term, AbstractBodyTerm):
+        return CountedBodyTerm(term, clock)
+    return CountedTerm(term, clock)
+
+
 def counted_terms(terms: Any, clock: CountedClock) -> Any:
     """``terms`` on the counted clock: each term of a ``MultiTerm`` (IMEX) wrapped apart, so
-    that the solver still sees the term structure it expects."""
+    that the solver still sees the term structure it expects (a body term stays one)."""
     if isinstance(terms, dfx.MultiTerm):
-        return dfx.MultiTerm(*(CountedTerm(term, clock) for term in terms.terms))
-    return CountedTerm(terms, clock)
+        return dfx.MultiTerm(*(_counted(term, clock) for term in terms.terms))
+    return _counted(terms, clock)
 
 
 def counted_saveat(saveat: dfx.SaveAt, clock: CountedClock) -> dfx.SaveAt:
