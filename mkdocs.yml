@@ -102,6 +102,7 @@ nav:
   - Background:
       - The lecture's worked examples: lecture.md
       - Derivations: derivations.md
+      - Architecture: architecture.md
   # The API pages, in the order a user looks for things: docs/api_pages.py writes each (PAGES).
   - API reference:
       - integrate: api/integrate.md
