@@ -242,3 +242,36 @@ def test_the_cycle_finder_finds_cycles(edges, has_cycle):
     assert (found is not None) == has_cycle
     if found:
         assert found[0] == found[-1] and all(b in edges[a] for a, b in itertools.pairwise(found))
+
+
+# The rooms of spinax in layers (docs/architecture.md): a room imports only from its own layer
+# and the layers above it. ``spinax`` itself (the lazy namespace) is above everything.
+ROOM_LAYERS = [
+    {"_shapes", "_math", "_components", "_eigen", "_tolerance", "_validation", "_atomic"},
+    {"_algebra", "quaternion", "matrix", "euler"},
+    {"models"},
+    {"dynamics"},
+    {"special", "exact"},
+    {"solvers"},
+    {"_integrate", "_stepper", "fit", "analysis"},
+    {"io", "plot", "scenes", "bench", "cli", "__main__"},
+]
+
+
+def _room_layer(module: str) -> int:
+    room = module.split(".")[1]
+    return next(i for i, rooms in enumerate(ROOM_LAYERS) if room in rooms)
+
+
+def test_the_rooms_import_only_from_their_layer_and_above():
+    """Every import (lazy ones included) goes up the table of docs/architecture.md or across."""
+    downward = []
+    for importer in MODULES:
+        if importer == PACKAGE:
+            continue
+        for node in _imports(_tree(importer), module_level_only=False):
+            for target in _targets(importer, node):
+                module = _module_of(target)
+                if module != PACKAGE and _room_layer(module) > _room_layer(importer):
+                    downward.append(f"{importer} -> {module}")
+    assert not downward, "imports down the layers:\n" + "\n".join(sorted(set(downward)))
