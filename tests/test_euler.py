@@ -365,7 +365,16 @@ def skew(u):
     return np.stack([np.stack(row, -1) for row in rows], -2)
 
 
-@pytest.mark.parametrize("seq", REPRESENTATIVE)
+# One Tait–Bryan and one proper sequence by default (the gradient battery checks every
+# conversion too, tests/test_gradients.py); the extrinsic pair adds ~70 s of compilation.
+GRADIENT_SEQUENCES = [
+    "XYZ",
+    "ZYZ",
+    *(pytest.param(s, marks=pytest.mark.slow) for s in ("xyz", "zxz")),
+]
+
+
+@pytest.mark.parametrize("seq", GRADIENT_SEQUENCES)
 def test_gradients_away_from_gimbal_lock(seq, rng):
     angles = random_angles(rng)
     angles[:, 1] = rng.uniform(0.2, np.pi - 0.2, N) - (0 if proper(seq) else np.pi / 2)

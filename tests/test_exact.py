@@ -13,6 +13,10 @@ import spinax
 from spinax import quaternion
 from spinax.exact import damped_motion, free_motion, free_motion_principal
 
+# One worker runs the whole file, so its module fixtures are computed once under xdist
+# (--dist loadgroup in pyproject.toml).
+pytestmark = pytest.mark.xdist_group("exact")
+
 free_principal = jax.jit(free_motion_principal)
 free = jax.jit(free_motion)
 damped = jax.jit(damped_motion)
@@ -361,6 +365,9 @@ def loss(*args):  # the value from the same compiled function: one compilation, 
     return loss_and_grad(*args)[0]
 
 
+# ~40 s of compilation; the gradient battery checks integrate's exact path at the same special
+# motions in the default tier (tests/test_gradients.py).
+@pytest.mark.slow
 def test_gradients_match_central_differences(rng):
     """Asymmetric bodies away from the separatrix, a sphere, tops (equal moments) and steady
     spins from q0 = identity and a 180° turn: jax.grad of a loss on q(t), ω(t) with respect to
@@ -473,6 +480,7 @@ def test_damped_motion_gradient_in_gamma(known):
 # --- float32 ---
 
 
+@pytest.mark.slow  # ~20 s; tests/test_float32.py checks the closed form's float32 floor by default
 def test_float32_runs_and_is_accurate(rng):
     moments, q0, w0 = _mixed_batch(rng)
     t = np.linspace(0.0, 10.0, 11)

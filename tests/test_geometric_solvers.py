@@ -383,8 +383,9 @@ def test_rkmk32_with_pid_controller():
 @pytest.mark.parametrize(
     "solver",
     [
-        solvers.NoSquish(),
-        # ~30 s of compilation each on 2 cores (the battery's gradient test covers CF4's family)
+        # ~30 s of compilation each on 2 cores; the gradient battery covers NoSquish (vmap(grad)
+        # and jit(grad) with this adjoint) and CF4's family by default (tests/test_gradients.py)
+        pytest.param(solvers.NoSquish(), marks=pytest.mark.slow),
         pytest.param(solvers.CommutatorFree4(), marks=pytest.mark.slow),
         # The reverse pass through the exact elliptic-function flow takes ~25 s of CPU to compile.
         pytest.param(solvers.DampedSplitting(), marks=pytest.mark.slow),
