@@ -67,6 +67,9 @@ def _arm(moment: str) -> None:
 
 
 if __name__ == "__main__":
+    # A process started in the background of a non-interactive shell inherits SIGINT ignored,
+    # and Python then leaves it ignored: restore what a terminal's process has.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     moment, scene, out = sys.argv[1:]
     _arm(moment)
     sys.argv = ["spinax", "simulate", scene, "--out", out, "--quiet"]

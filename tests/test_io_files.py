@@ -180,8 +180,13 @@ def test_a_sigint_during_the_renames_of_all_or_none_waits_for_the_last(tmp_path,
             os.kill(os.getpid(), signal.SIGINT)
 
     monkeypatch.setattr(os, "replace", interrupted_replace)
-    with pytest.raises(KeyboardInterrupt), all_or_none():
-        io.save_trajectory(a, t, q)
-        io.save_trajectory(b, t, q)
+    # SIGINT raises, as in a terminal, even where the shell that started the suite ignored it
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt), all_or_none():
+            io.save_trajectory(a, t, q)
+            io.save_trajectory(b, t, q)
+    finally:
+        signal.signal(signal.SIGINT, previous)
     assert a.read_bytes()[:2] == b.read_bytes()[:2] == b"PK"  # both replaced, none split
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.npz", "b.npz"]
