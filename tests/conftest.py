@@ -19,3 +19,23 @@ jax.config.update("jax_numpy_dtype_promotion", "strict")
 def rng():
     """A seeded numpy generator, fresh for each test."""
     return np.random.default_rng(20261213)
+
+
+# Files whose module fixtures are costly (a fit, a subprocess of scipy or of four devices): each
+# runs on one xdist worker (``--dist loadgroup`` in pyproject.toml), so its fixtures are computed
+# once, not once per worker.
+ONE_WORKER = {
+    "test_exact.py",
+    "test_exact_special_motions.py",
+    "test_fit.py",
+    "test_fit_cli.py",
+    "test_fit_gyro.py",
+    "test_rotation_scipy_parity.py",
+    "test_sharding.py",
+}
+
+
+def pytest_collection_modifyitems(items):
+    for item in items:
+        if item.path.name in ONE_WORKER:
+            item.add_marker(pytest.mark.xdist_group(item.path.stem))

@@ -13,10 +13,6 @@ import spinax
 from spinax import quaternion
 from spinax.exact import damped_motion, free_motion, free_motion_principal
 
-# One worker runs the whole file, so its module fixtures are computed once under xdist
-# (--dist loadgroup in pyproject.toml).
-pytestmark = pytest.mark.xdist_group("exact")
-
 free_principal = jax.jit(free_motion_principal)
 free = jax.jit(free_motion)
 damped = jax.jit(damped_motion)

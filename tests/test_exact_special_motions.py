@@ -18,10 +18,6 @@ import spinax
 from spinax import solvers
 from spinax.exact import _free, free_motion, free_motion_principal
 
-# One worker runs the whole file, so its module fixtures are computed once under xdist
-# (--dist loadgroup in pyproject.toml).
-pytestmark = pytest.mark.xdist_group("exact_special_motions")
-
 free_principal = jax.jit(free_motion_principal)
 
 Q0 = Rotation.from_rotvec([0.3, -0.2, 0.5]).as_quat(scalar_first=True)

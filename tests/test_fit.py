@@ -32,10 +32,6 @@ from spinax.fit import (
     predict,
 )
 
-# One worker runs the whole file, so its module fixtures are computed once under xdist
-# (--dist loadgroup in pyproject.toml).
-pytestmark = pytest.mark.xdist_group("fit")
-
 T = jnp.linspace(0.0, 5.0, 200)
 FIT = dict(solver=dfx.Dopri8(), stepsize_controller=dfx.ConstantStepSize(), dt0=5.0 / 199)
 # The default tier fits the whole horizon directly (stages=1), enough from these starts; the

@@ -14,10 +14,6 @@ from spinax.cli._fit_args import MODELS
 from spinax.fit import AbstractInertiaParameterisation, Model, PositiveMoments, Simulation, predict
 from spinax.io import load_trajectory, save_trajectory
 
-# One worker runs the whole file, so its module fixtures are computed once under xdist
-# (--dist loadgroup in pyproject.toml).
-pytestmark = pytest.mark.xdist_group("fit_cli")
-
 MOMENTS = np.array([1.3, 2.1, 2.9])
 
 

@@ -25,10 +25,6 @@ from spinax.fit import (
     fit,
 )
 
-# One worker runs the whole file, so its module fixtures are computed once under xdist
-# (--dist loadgroup in pyproject.toml).
-pytestmark = pytest.mark.xdist_group("fit_gyro")
-
 T = jnp.linspace(0.0, 6.0, 121)
 FIT = dict(
     solver=dfx.Dopri8(),

@@ -26,10 +26,6 @@ import pytest
 
 import spinax
 
-# One worker runs the whole file, so its module fixtures are computed once under xdist
-# (--dist loadgroup in pyproject.toml).
-pytestmark = pytest.mark.xdist_group("scipy_parity")
-
 QUATS = np.random.default_rng(17).normal(size=(2, 3, 4))
 HALF = 1 / math.sqrt(2)
 

@@ -13,10 +13,6 @@ from pathlib import Path
 
 import pytest
 
-# One worker runs the whole file, so its module fixtures are computed once under xdist
-# (--dist loadgroup in pyproject.toml).
-pytestmark = pytest.mark.xdist_group("sharding")
-
 SCRIPT = Path(__file__).with_name("_sharded_run.py")
 CASES = ("RKMK4, fixed steps, torque-free", "Tsit5, adaptive, damped")
 
