@@ -2,6 +2,17 @@
 
 import os
 
+# XLA:CPU's MLIR fusion emitters take about twice as long to compile as its elemental emitters,
+# and compilation is about four fifths of this suite's time. The elemental emitters compute the
+# same functions to the same accuracy, differing in round-off only, so the default tier compiles
+# with them to keep within 10 minutes on 2 cores; SPINAX_TEST_XLA_DEFAULTS=1 runs the suite
+# with XLA's defaults (users' configuration), which CI's last step does on a sample.
+# This must be set before JAX creates its CPU client.
+if not os.environ.get("SPINAX_TEST_XLA_DEFAULTS"):
+    os.environ["XLA_FLAGS"] = (
+        os.environ.get("XLA_FLAGS", "") + " --xla_cpu_use_fusion_emitters=false"
+    ).strip()
+
 import jax
 import numpy as np
 import pytest

@@ -49,9 +49,10 @@ def test_throughput_tiny(tmp_path, monkeypatch):
     monkeypatch.setattr(
         _throughput._stepper, "measure", lambda n, steps: measure(n=4, steps=5, solvers=one)
     )
-    (path,) = _throughput.run(
+    path, brief = _throughput.run(
         tmp_path, quick=True, solver_sizes=(4,), peer_sizes=(4,), peers=peers, extras=False
     )
+    assert brief.name == "speed_brief.md" and "!!! info" in brief.read_text()
     text = path.read_text()
     rows = _table(text, "## Solvers")
     assert rows[0] == ["solver", "how", "N", "particle-steps/s", "/ plain diffrax RK4"]
@@ -71,6 +72,21 @@ def test_throughput_tiny(tmp_path, monkeypatch):
     assert [r[0] for r in stepper] == ["Stepper loop, NoSquish", "integrate, NoSquish"]
     assert all(float(r[1]) > 0 for r in stepper)
     assert "## Machine" in text
+
+
+def test_speed_brief_pivots_each_solver_into_one_row_fastest_first():
+    ratios = [
+        ("Slow", "spinax.integrate", 10, 1.0, 0.5),
+        ("Fast", "spinax.integrate", 10, 4.0, 2.0),
+        ("Fast", "inside the caller's jit", 10, 5.0, 2.5),
+        ("Fast", _throughput.STEP_ALONE, 10, 6.0, 3.0),
+        ("Fast", "spinax.integrate", 3, 9.0, 9.0),  # another N: not in the brief
+    ]
+    peers = [("rk4", 1000, 2.0, "numpy", 4.0), ("rk4", 100_000, 2.0, "numpy", 8.0)]
+    brief = _throughput.speed_brief(ratios, peers)
+    solvers = _table(brief, "### Solvers, N = 10,")
+    assert solvers[1:] == [["Fast", "4", "5", "6", "2"], ["Slow", "1", "–", "–", "0.5"]]
+    assert _table(brief, "### Peers, N = 1000,")[1:] == [["rk4", "2", "numpy", "4"]]
 
 
 def test_step_alone_runs_the_same_steps_as_integrate():

@@ -38,7 +38,8 @@ def _run_alone(code: str) -> tuple[str, dict]:
 
 def test_readme_is_short_and_has_the_ci_test_command():
     assert len(README.splitlines()) <= 150
-    ci_command = (ROOT / ".ci" / "run").read_text().strip().splitlines()[-1]
+    lines = (ROOT / ".ci" / "run").read_text().splitlines()
+    (ci_command,) = [line for line in lines if line.startswith("python3 -m venv .venv &&")]
     assert f"```bash\n{ci_command}\n```" in README  # .ci/run runs the README's, word for word
     demo = ci_command.replace('".[test]" && python -m pytest -n 2', '".[plot]" && spinax demo')
     assert demo != ci_command and f"```bash\n{demo}\n```" in README

@@ -18,7 +18,8 @@ CASES = ("RKMK4, fixed steps, torque-free", "Tsit5, adaptive, damped")
 
 
 def _run(*options: str) -> dict:
-    env = {**os.environ, "XLA_FLAGS": "--xla_force_host_platform_device_count=4"}
+    flags = os.environ.get("XLA_FLAGS", "") + " --xla_force_host_platform_device_count=4"
+    env = {**os.environ, "XLA_FLAGS": flags.strip()}  # the suite's flags (conftest.py) kept
     env["JAX_PLATFORMS"] = "cpu"
     done = subprocess.run(
         [sys.executable, str(SCRIPT), *options],

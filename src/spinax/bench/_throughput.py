@@ -300,6 +300,34 @@ def peer_ratios(rows) -> list[tuple]:
     return out
 
 
+def speed_brief(ratios, peers) -> str:
+    """``docs/speed.md``'s tables: each solver's rates in one row at the largest N, fastest
+    first (a dash where a way of running it was not measured), and spinax's ratio to each peer
+    at the N measured nearest 10,000."""
+    n = max(r[2] for r in ratios)
+    rates = {(name, how): (rate, ratio) for name, how, size, rate, ratio in ratios if size == n}
+    hows = ("spinax.integrate", "inside the caller's jit", STEP_ALONE)
+    names = sorted({name for name, _ in rates}, key=lambda name: -rates[name, hows[0]][0])
+    cell = lambda name, how: float(rates[name, how][0]) if (name, how) in rates else "–"
+    solver_table = markdown_table(
+        ("solver", "`spinax.integrate`", "inside your `jax.jit`", "step alone", "/ diffrax RK4"),
+        [
+            (name, *(cell(name, how) for how in hows), float(rates[name, hows[0]][1]))
+            for name in names
+        ],
+    )
+    m = min({r[1] for r in peers}, key=lambda size: abs(size - 10_000))
+    peer_table = markdown_table(
+        ("method", "spinax (particle-steps/s)", "peer", "spinax / peer"),
+        [(method, float(a), peer, float(b)) for method, size, a, peer, b in peers if size == m],
+    )
+    return (
+        f"### Solvers, N = {n}, constant body torque\n\nParticle-steps/s; the last column is "
+        "`spinax.integrate` over one batched plain-diffrax RK4 `diffeqsolve` in the same run.\n\n"
+        f"{solver_table}\n### Peers, N = {m}, torque-free\n\n{peer_table}"
+    )
+
+
 def machine() -> str:
     """``lscpu | head`` (or the platform string) and the load average, for the report."""
     try:
@@ -387,4 +415,5 @@ def run(
         + machine()
         + "\n```\n"
     )
-    return [write_text(out, "throughput.md", text)]
+    brief = speed_brief(ratios, peer_ratios(peer_table))
+    return [write_text(out, "throughput.md", text), write_text(out, "speed_brief.md", brief)]
