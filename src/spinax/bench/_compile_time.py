@@ -9,7 +9,11 @@ On a shared machine the process's CPU time is the steadier number (compilation i
 thread). The issue's target (22): the gradient's first call at most 2.5× the value's.
 
 Run: ``python -m spinax.bench compile --out DIR`` (``--quick``: the torque-free case only), or
-``python -m spinax.bench._compile_time`` (prints the table).
+``python -m spinax.bench._compile_time`` (prints the table); ``python -m
+spinax.bench._compile_time CASE MODE [stages]`` measures one, where MODE may also be ``jvp``
+(forward mode, ``jax.jit(jax.jvp)`` of the final state along all-ones tangents: the program
+the closed form's derivative rules build, docs/gradients.md); ``stages`` adds the seconds of
+tracing, lowering and XLA's compilation of the same program compiled once more.
 """
 
 import json
@@ -22,6 +26,7 @@ from ._report import markdown_table, write_text
 
 CASES = ("free", "damped")
 MODES = ("value", "grad")
+ALL_MODES = (*MODES, "jvp")
 
 
 def _problem(case: str):
@@ -54,17 +59,53 @@ def _problem(case: str):
     return final, loss, (moments, omega0, gamma)
 
 
-def measure(case: str, mode: str) -> dict:
-    """One measurement in this process: first-call seconds and fused computations."""
+def _program(case: str, mode: str):
+    import jax
+    import jax.numpy as jnp
+
+    final, loss, args = _problem(case)
+    if mode == "value":
+        return jax.jit(final), args
+    if mode == "grad":
+        return jax.jit(jax.grad(loss, argnums=(0, 1, 2))), args
+    if mode == "jvp":
+        return jax.jit(lambda *a: jax.jvp(final, a, tuple(map(jnp.ones_like, a)))), args
+    raise ValueError(f"mode must be one of {ALL_MODES}; got {mode!r}")
+
+
+def _stages(f, args) -> dict:
+    """Seconds spent tracing, lowering to StableHLO and compiling with XLA: a second
+    compilation of the same program in this process, after ``jax.clear_caches()``."""
+    import jax
+
+    jax.clear_caches()
+    start = time.perf_counter()
+    traced = f.trace(*args)
+    traced_at = time.perf_counter()
+    lowered = traced.lower()
+    lowered_at = time.perf_counter()
+    compiled = lowered.compile()
+    done = time.perf_counter()
+    stages = {
+        "trace_s": traced_at - start,
+        "lower_s": lowered_at - traced_at,
+        "xla_compile_s": done - lowered_at,
+    }
+    return stages, compiled
+
+
+def measure(case: str, mode: str, stages: bool = False) -> dict:
+    """One measurement in this process: first-call seconds and fused computations, and with
+    ``stages`` the split of a second, uncached compilation (``_stages``)."""
     import jax
 
     jax.config.update("jax_enable_x64", True)
-    final, loss, args = _problem(case)
-    f = jax.jit(final) if mode == "value" else jax.jit(jax.grad(loss, argnums=(0, 1, 2)))
+    f, args = _program(case, mode)
     start, cpu = time.perf_counter(), time.process_time()
     jax.block_until_ready(f(*args))
     seconds, cpu = time.perf_counter() - start, time.process_time() - cpu
-    lines = f.lower(*args).compile().as_text().splitlines()
+    split, compiled = _stages(f, args) if stages else ({}, f.lower(*args).compile())
+    lines = compiled.as_text().splitlines()
     fusions = sum(line.lstrip("%").startswith("fused_computation") for line in lines)
     instructions = sum(" = " in line for line in lines)
     return {
@@ -74,6 +115,7 @@ def measure(case: str, mode: str) -> dict:
         "cpu_s": cpu,
         "fusions": fusions,
         "instructions": instructions,
+        **split,
     }
 
 
@@ -144,7 +186,7 @@ def run(out: Path, quick: bool) -> list[Path]:
 
 
 if __name__ == "__main__":
-    if len(sys.argv) == 3:
-        print(json.dumps(measure(sys.argv[1], sys.argv[2])))
+    if len(sys.argv) in (3, 4):
+        print(json.dumps(measure(sys.argv[1], sys.argv[2], stages=sys.argv[3:] == ["stages"])))
     else:
         print(report())
