@@ -171,18 +171,17 @@ def report(cases=CASES) -> str:
 
 
 def run(out: Path, quick: bool) -> list[Path]:
-    """Write ``compile_time.md`` into ``out`` (``quick``: the torque-free case only)."""
-    from ._machine import machine_box
-
+    """Write ``compile_time.md`` into ``out`` (``quick``: the torque-free case only), under
+    the machine box that ``write_text`` puts on every page."""
     text = (
         "# First call of the closed form's value and gradient\n\n"
-        + machine_box()
-        + "\n`spinax.integrate` without a solver on 8 asymmetric bodies, t = 3: `jax.jit` of the "
+        "`spinax.integrate` without a solver on 8 asymmetric bodies, t = 3: `jax.jit` of the "
         "final state and `jax.jit(jax.grad)` of a loss on it (moments, ω0, γ), each in a fresh "
         "process (compilation + one run).\n\n" + report(CASES[:1] if quick else CASES)
     )
-    print(text)
-    return [write_text(out, "compile_time.md", text)]
+    path = write_text(out, "compile_time.md", text)
+    print(path.read_text())
+    return [path]
 
 
 if __name__ == "__main__":
