@@ -73,9 +73,10 @@ def _program(case: str, mode: str):
     raise ValueError(f"mode must be one of {ALL_MODES}; got {mode!r}")
 
 
-def _stages(f, args) -> dict:
-    """Seconds spent tracing, lowering to StableHLO and compiling with XLA: a second
-    compilation of the same program in this process, after ``jax.clear_caches()``."""
+def _stages(f, args) -> tuple[dict, object]:
+    """Seconds spent tracing, lowering to StableHLO and compiling with XLA (a second
+    compilation of the same program in this process, after ``jax.clear_caches()``), and the
+    compiled program."""
     import jax
 
     jax.clear_caches()
