@@ -328,3 +328,28 @@ def test_align_vectors_bad_input():
         Q.align_vectors(a, a, [1.0, 1])
     with pytest.raises(ValueError, match="nonzero"):
         Q.align_vectors(np.zeros(3), a[0])
+
+
+def test_vectorised_atan2_within_two_ulp_of_numpy():
+    """``_components.atan2`` (behind the Euler and Davenport angles): within 2 ulp of numpy's
+    ``arctan2`` over every octant and 10 decades, the same signed zeros, ±π, infinities and
+    NaN, and ``jnp.arctan2``'s derivative."""
+    from spinax import _components
+
+    y = RNG.normal(size=20_000) * 10.0 ** RNG.uniform(-5, 5, 20_000)
+    x = RNG.normal(size=20_000) * 10.0 ** RNG.uniform(-5, 5, 20_000)
+    special = np.array([0.0, -0.0, 1.0, -1.0, 1e300, np.inf, -np.inf, np.nan])
+    sy, sx = (a.ravel() for a in np.meshgrid(special, special))
+    y, x = np.concatenate([y, sy, [1.0, -2.0]]), np.concatenate([x, sx, [1.0, 2.0]])
+    got = np.asarray(jax.jit(_components.atan2)(y, x))
+    want = np.arctan2(y, x)
+    finite = np.isfinite(want)
+    ulp = np.abs(got - want)[finite] / np.spacing(np.abs(want[finite]))
+    assert ulp.max() <= 2
+    number = ~np.isnan(want)
+    np.testing.assert_array_equal(np.signbit(got[number]), np.signbit(want[number]))
+    np.testing.assert_array_equal(got[~finite], want[~finite])  # NaN where numpy's is
+    grad = jax.jit(jax.vmap(jax.grad(_components.atan2, argnums=(0, 1))))
+    want_grad = jax.vmap(jax.grad(jnp.arctan2, argnums=(0, 1)))(y[:100], x[:100])
+    for g, w in zip(grad(y[:100], x[:100]), want_grad, strict=True):
+        np.testing.assert_allclose(g, w, rtol=1e-14)

@@ -10,6 +10,7 @@ axis, so each formula has one home. Every function broadcasts its components.
 
 import math
 
+import jax
 import jax.numpy as jnp
 from jax import lax
 from jaxtyping import Array, ArrayLike
@@ -196,6 +197,69 @@ def sin_cosm1(x: Array) -> tuple[Array, Array]:
     return _select(quadrant, s, 1 + c_minus_1, -s, -1 - c_minus_1), _select(
         quadrant, c_minus_1, -s - 1, -2 - c_minus_1, s - 1
     )
+
+
+# Cephes' atan (S. L. Moshier, "Methods and Programs for Mathematical Functions", 1989):
+# atan t = t + t z P(z)/Q(z), z = t², to 1.8e-16 relative on |t| <= 0.66; coefficients from c₀.
+_ATAN_P = (
+    -6.485021904942025371773e1,
+    -1.228866684490136173410e2,
+    -7.500855792314704667340e1,
+    -1.615753718733365076637e1,
+    -8.750608600031904122785e-1,
+)
+_ATAN_Q = (
+    1.945506571482613964425e2,
+    4.853903996359136964868e2,
+    4.328810604912902668951e2,
+    1.650270098316988542046e2,
+    2.485846490142306297962e1,
+    1.0,
+)
+_PI_LOW = 1.2246467991473532e-16  # π − fl(π), added where π/4, π/2 or π is
+
+
+def atan2(y: ArrayLike, x: ArrayLike) -> Array:
+    """``atan2(y, x) ∈ [−π, π]`` by arithmetic that XLA vectorises (within 2 ulp in float64,
+    where ``jnp.arctan2`` is within 1); other dtypes keep ``jnp.arctan2``.
+
+    XLA:CPU calls scalar libm for float64 ``atan2``: 36 ms for 10⁶ values against 2.7 ms here
+    (2-core AMD EPYC), three of them the whole cost of an Euler-angle conversion. The octant
+    by selects (``t = min/max`` of ``|x|, |y|``), ``t > 0.66`` reduced by
+    ``atan t = π/4 + atan((t − 1)/(t + 1))``, then Cephes' rational function. Signed zeros,
+    infinities and NaN as ``jnp.arctan2``; subnormal inputs count as 0 (XLA:CPU flushes them).
+    The derivative is ``jnp.arctan2``'s, ``(x dy − y dx)/(x² + y²)``.
+    """
+    if jnp.result_type(y, x) != jnp.float64:
+        return jnp.arctan2(y, x)
+    return _atan2(*jnp.broadcast_arrays(jnp.asarray(y, float), jnp.asarray(x, float)))
+
+
+@jax.custom_jvp
+def _atan2(y: Array, x: Array) -> Array:
+    ax, ay = jnp.abs(x), jnp.abs(y)
+    small, large = jnp.minimum(ax, ay), jnp.maximum(ax, ay)
+    # t = small/large, reduced to (t − 1)/(t + 1) = (small − large)/(small + large): one
+    # division (XLA:CPU gives each division with several readers a loop and an array of its
+    # own). (0, 0) → 0 and (∞, ∞) → π/4 by the double where: their ratio is NaN.
+    same = small == large
+    reduced = (small > 0.66 * large) | (same & (large != 0))
+    numerator = jnp.where(reduced, small - large, small)
+    denominator = jnp.where(reduced, small + large, large)
+    t = jnp.where(same, 0, numerator / jnp.where(same, 1, denominator))
+    z = t * t
+    r = t + t * z * (horner(z, _ATAN_P) / horner(z, _ATAN_Q))
+    r = jnp.where(reduced, (math.pi / 4 + _PI_LOW / 4) + r, r)
+    r = jnp.where(ay > ax, (math.pi / 2 + _PI_LOW / 2) - r, r)
+    r = jnp.where(jnp.signbit(x), (math.pi + _PI_LOW) - r, r)
+    return jnp.where(jnp.signbit(y), -r, r)
+
+
+@_atan2.defjvp
+def _atan2_jvp(primals, tangents):
+    y, x = primals
+    dy, dx = tangents
+    return _atan2(y, x), (x * dy - y * dx) / (x * x + y * y)
 
 
 # Taylor coefficients of cos(θ/2) and sin(θ/2)/θ in θ², exact to float64 round-off for θ² <= 1

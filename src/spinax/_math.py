@@ -60,18 +60,31 @@ def rescale(
     x = jnp.asarray(x)
     # The largest entry by elementwise maxima: XLA:CPU's reduction over a short last axis is
     # several times slower (the same number, exactly).
-    largest = functools.reduce(
-        jnp.maximum, [jnp.abs(x[..., i : i + 1]) for i in range(x.shape[-1])]
-    )
+    scale = _power_of_two_below([x[..., i : i + 1] for i in range(x.shape[-1])])
+    return x / scale, scale
+
+
+def rescale_components(
+    components: tuple[Array, ...],
+) -> tuple[tuple[Array, ...], Array]:
+    """:func:`rescale` of a vector held as its components (``spinax._components``): the same
+    numbers, with no stacked axis, so that XLA:CPU keeps each component's loop vectorised."""
+    scale = _power_of_two_below(components)
+    return tuple(c / scale for c in components), scale
+
+
+def _power_of_two_below(components) -> Array:
+    """The power of two at or below ``max_i |c_i|`` (the smallest normal number where that is
+    zero or subnormal), held constant under differentiation; see :func:`rescale`."""
+    largest = functools.reduce(jnp.maximum, [jnp.abs(c) for c in components])
     largest = lax.stop_gradient(largest)
-    info = jnp.finfo(x.dtype)
+    info = jnp.finfo(largest.dtype)
     bits = jnp.dtype(f"uint{info.bits}")
     exponent_mask = np.array(((1 << info.nexp) - 1) << info.nmant, dtype=bits)
     power = lax.bitcast_convert_type(
-        lax.bitcast_convert_type(largest, bits) & exponent_mask, x.dtype
+        lax.bitcast_convert_type(largest, bits) & exponent_mask, largest.dtype
     )
-    scale = jnp.where(power == 0, info.smallest_normal, power)
-    return x / scale, scale
+    return jnp.where(power == 0, info.smallest_normal, power)
 
 
 def unit_and_norm(

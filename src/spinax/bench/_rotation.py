@@ -163,9 +163,32 @@ def report(n: int, rows) -> str:
     return "\n".join(lines) + "\n\n" + table
 
 
-def run(out: Path, quick: bool = False) -> list[Path]:
-    """Measure on 10⁶ rotations (``quick``: 64), print the table and write ``rotation.md``."""
+def run(out: Path, quick: bool = False, names=None) -> list[Path]:
+    """Measure on 10⁶ rotations (``quick``: 64), print the table and write ``rotation.md``;
+    ``names``: only those operations."""
     n = 64 if quick else 1_000_000
-    text = report(n, measure(n))
+    text = report(n, measure(n, names))
     print(text)
     return [write_text(out, "rotation.md", text)]
+
+
+def main(argv: list[str] | None = None) -> None:
+    """``python -m spinax.bench._rotation [--quick] [--out DIR] [OPERATION ...]``: a subset of
+    the operations (by their names in the table), e.g. ``'as_euler("zyz")' as_davenport``."""
+    import argparse
+
+    parser = argparse.ArgumentParser(prog="python -m spinax.bench._rotation")
+    parser.add_argument("operations", nargs="*", metavar="OPERATION", help="default: all")
+    parser.add_argument("--out", type=Path, default=Path("."), help="folder for rotation.md")
+    parser.add_argument("--quick", action="store_true", help="64 rotations (a smoke run)")
+    options = parser.parse_args(argv)
+    unknown = set(options.operations) - set(operations())
+    if unknown:
+        parser.error(f"unknown operations {sorted(unknown)}; choose from {list(operations())}")
+    scipy_jax()  # SCIPY_ARRAY_API=1 before anything imports scipy
+    jax.config.update("jax_enable_x64", True)
+    run(options.out, options.quick, options.operations or None)
+
+
+if __name__ == "__main__":
+    main()

@@ -3,7 +3,8 @@
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
-from ...._math import rescale
+from .... import _components
+from ...._math import rescale_components
 from ...._shapes import check_last_axis, reject
 from ...base import quaternion as _quaternion
 from .. import matrix as _matrix
@@ -80,15 +81,15 @@ def from_quaternion(q: Float[ArrayLike, "*batch 4"], seq: str) -> Float[Array, "
     """
     sequence = parse(seq)
     q = check_last_axis(q, 4, "q")
-    zero = (q[..., 0] == 0) & (q[..., 1] == 0) & (q[..., 2] == 0) & (q[..., 3] == 0)
-    q, _ = rescale(q)  # an exact power-of-two scale, so that the norms below cannot underflow
+    q = _components.unstack(q)  # components: no stacked axis for XLA:CPU to stride over
+    zero = (q[0] == 0) & (q[1] == 0) & (q[2] == 0) & (q[3] == 0)
     # The algorithm is written for extrinsic axes (i, j, k); an intrinsic sequence is the
     # extrinsic one reversed.
     i, j, k = sequence.axes if sequence.extrinsic else sequence.axes[::-1]
     if sequence.proper:
         k = 3 - i - j
     sign = levi_civita(i, j, k)
-    w, vi, vj, vk = q[..., 0], q[..., 1 + i], q[..., 1 + j], sign * q[..., 1 + k]
+    w, vi, vj, vk = q[0], q[1 + i], q[1 + j], sign * q[1 + k]
     if sequence.proper:
         a, b, c, d = w, vi, vj, vk
     else:
@@ -155,13 +156,22 @@ def half_angles(a, b, c, d):
     ``θ2 = 2 atan2(|(c, d)|, |(a, b)|)``, ``atan2(b, a)``, ``atan2(d, c)``, and where ``θ2`` is
     within the lock band of 0 or π.
 
-    Safe norms keep the gradient finite at the poles; ``(a, b)`` vanishes at ``θ2 = π`` and
-    ``(c, d)`` at ``θ2 = 0``, where that half angle is not used, so atan2 gets a harmless
-    ``(0, 1)`` there (the double where).
+    ``a, b, c, d`` need not be normalised (a common factor cancels). The vectorised
+    :func:`spinax._components.atan2` (XLA:CPU's float64 ``atan2`` is scalar libm, 13 times
+    slower). Safe norms keep the gradient finite at the poles; ``(a, b)`` vanishes at
+    ``θ2 = π`` and ``(c, d)`` at ``θ2 = 0``, where that half angle is not used, so atan2 gets a
+    harmless ``(0, 1)`` there (the double where).
     """
-    middle = 2 * jnp.arctan2(_safe_hypot(c, d), _safe_hypot(a, b))
+    # The half sums are ratios, and so is the middle angle once (a, b, c, d) are rescaled by
+    # the same power of two (exactly): the norms then neither overflow nor underflow. Each
+    # angle is computed once (_components.materialised): every angle written out reads them.
+    sa, sb, sc, sd = rescale_components((a, b, c, d))[0]
+    (middle,) = _components.materialised(
+        2 * _components.atan2(_safe_hypot(sc, sd), _safe_hypot(sa, sb))
+    )
     band = _LOCK_ULPS * jnp.finfo(middle.dtype).eps
     at_zero, at_pi = middle <= band, middle >= jnp.pi - band
-    half_sum = jnp.arctan2(jnp.where(at_pi, 0, b), jnp.where(at_pi, 1, a))
-    half_diff = jnp.arctan2(jnp.where(at_zero, 0, d), jnp.where(at_zero, 1, c))
+    half_sum = _components.atan2(jnp.where(at_pi, 0, b), jnp.where(at_pi, 1, a))
+    half_diff = _components.atan2(jnp.where(at_zero, 0, d), jnp.where(at_zero, 1, c))
+    half_sum, half_diff = _components.materialised(half_sum, half_diff)
     return middle, half_sum, half_diff, at_zero, at_pi

@@ -18,6 +18,7 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
+from .... import _components
 from ...._math import cross, unit_and_norm
 from ...._shapes import as_inexact, broadcast_batch, check_last_axis, reject
 from ...base import quaternion as _quaternion
@@ -117,7 +118,6 @@ def to_davenport(
 @functools.partial(jax.jit, static_argnums=2)
 def _to_davenport(q: Array, axes: Array, extrinsic: bool) -> tuple[Array, Array, Array]:
     units, bad_axes = _units(axes)
-    unit, zero = _quaternion.normalize_core(q)
     # Everything that depends on the axes alone is computed at the axes' own shape (often one
     # set for the whole batch) and meets the quaternions only in the product below.
     # The algorithm is written for extrinsic axes; an intrinsic sequence is the reverse.
@@ -129,20 +129,15 @@ def _to_davenport(q: Array, axes: Array, extrinsic: bool) -> tuple[Array, Array,
     n2 = jnp.where(flipped[..., None], -n2, n2)
     n12 = jnp.where(flipped[..., None], -n12, n12)
     lam = jnp.abs(lam)
-    turned = _quaternion.multiply(_quaternion.from_rotvec(lam[..., None] * n2), unit)
-    unit, n1, n2, n12, turned, lam, flipped, zero, bad_axes = broadcast_batch(
-        (unit, 1),
-        (n1, 1),
-        (n2, 1),
-        (n12, 1),
-        (turned, 1),
-        (lam, 0),
-        (flipped, 0),
-        (zero, 0),
-        (bad_axes, 0),
+    # The quaternions as components (spinax._components), not normalised: the angles are
+    # ratios of (a, b, c, d), which half_angles rescales (XLA:CPU strides over a stacked
+    # (..., 4) axis and reduces it several times slower).
+    q = _components.unstack(q)
+    zero = (q[0] == 0) & (q[1] == 0) & (q[2] == 0) & (q[3] == 0)
+    a, *vec = _components.multiply(
+        _components.unstack(_quaternion.from_rotvec(lam[..., None] * n2)), q
     )
-    a, vec = turned[..., 0], turned[..., 1:]
-    b, c, d = _dot(vec, n1), _dot(vec, n2), _dot(vec, n12)
+    b, c, d = (_components.dot(vec, _components.unstack(n)) for n in (n1, n2, n12))
     middle, half_sum, half_diff, at_zero, at_pi = half_angles(a, b, c, d)
     locked = at_zero | at_pi
     first = jnp.where(
@@ -153,7 +148,9 @@ def _to_davenport(q: Array, axes: Array, extrinsic: bool) -> tuple[Array, Array,
     third = jnp.where(locked, 0, half_sum + half_diff if extrinsic else half_sum - half_diff)
     middle = middle - lam
     middle = jnp.where(flipped, -middle, middle)
-    return jnp.stack([_wrap(first), _wrap(middle), _wrap(third)], axis=-1), zero, bad_axes
+    angles = _components.stack((_wrap(first), _wrap(middle), _wrap(third)))
+    angles, zero, bad_axes = broadcast_batch((angles, 1), (zero, 0), (bad_axes, 0))
+    return angles, zero, bad_axes
 
 
 _BAD_AXES = "axes has a zero axis or consecutive axes that are not perpendicular"
