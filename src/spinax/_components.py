@@ -335,7 +335,7 @@ def log(q: Quat) -> Vec:
     w_small = jnp.where(small, w, 1)
     x_sq = v_sq / (w_small * w_small)
     series = (2 / w_small) * (1 - x_sq / 3 + x_sq * x_sq / 5)
-    exact = 2 * jnp.atan2(v_norm, jnp.where(small, 1, w)) / v_norm
+    exact = 2 * atan2(v_norm, jnp.where(small, 1, w)) / v_norm  # the vectorised atan2
     return scale(jnp.where(small, series, exact), v)
 
 

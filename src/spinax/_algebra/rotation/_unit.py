@@ -93,7 +93,7 @@ def product(a: Float[Array, "*a 4"], b: Float[Array, "*b 4"]) -> Float[Array, "*
 def angle(q: Float[Array, "*shape 4"]) -> Float[Array, "*shape"]:
     """Rotation angle ``θ = 2 atan2(|(x, y, z)|, |w|) ∈ [0, π]``, accurate near 0 and π."""
     w, x, y, z = _components.unstack(q)
-    return 2 * jnp.atan2(_safe_sqrt(x * x + y * y + z * z), jnp.abs(w))
+    return 2 * _components.atan2(_safe_sqrt(x * x + y * y + z * z), jnp.abs(w))
 
 
 def rotvec(q: Float[Array, "*shape 4"]) -> Float[Array, "*shape 3"]:
