@@ -69,6 +69,19 @@ def _mrp_nd(R, S, xp):
     return R.from_mrp(xp.asarray(0.3 * QUATS[..., :3])).as_quat()
 
 
+def _from_matrix_sign(R, S, xp):
+    """The sign of the quaternion (scipy's Shepperd branch), for each largest component."""
+    m = R.from_quat(xp.asarray(QUATS.reshape(-1, 4))).as_matrix()
+    flips = xp.asarray(np.diag([1.0, -1, -1]))[None] @ m[:2]  # x, then y, z or w largest
+    return R.from_matrix(xp.concatenate([m, flips, xp.asarray(np.eye(3))[None]])).as_quat()
+
+
+def _align_vectors_sign(R, S, xp):
+    b = xp.asarray(QUATS[0, :, :3])
+    turned = [R.from_quat(xp.asarray(q)).apply(b) for q in QUATS.reshape(-1, 4)]
+    return [R.align_vectors(a, b)[0].as_quat() for a in turned]
+
+
 # name -> f(Rotation, Slerp, xp): the same code for both libraries (xp: jax.numpy).
 CASES = {
     "as_matrix of a single 3-d quaternion": lambda R, S, xp: R.from_quat(
@@ -168,6 +181,13 @@ CASES = {
     ).as_quat(),
     "concatenate copies": _concatenate_copies,
     "concatenate wrong type": lambda R, S, xp: R.concatenate([R.identity(2), 1]),
+    "concatenate from an instance": lambda R, S, xp: (
+        R.from_quat(xp.zeros((0, 4)))
+        .concatenate([R.from_quat(xp.asarray(QUATS[0])), R.from_quat(xp.zeros((0, 4)))])
+        .as_quat()
+    ),
+    "from_matrix sign": _from_matrix_sign,
+    "align_vectors sign": _align_vectors_sign,
     "zero rotations": lambda R, S, xp: [
         R.from_quat(xp.zeros((0, 4))).as_matrix(),
         R.from_rotvec(xp.zeros((0, 3))).as_quat(),
@@ -190,7 +210,13 @@ CASES = {
 }
 
 
-TRACED = ("zero quaternion", "determinant -1", "slerp equal times", "slerp outside")
+TRACED = (
+    "zero quaternion",
+    "determinant -1",
+    "slerp equal times",
+    "slerp outside",
+    "align_vectors zero primary",
+)
 
 
 def _traced_cases(R, S):
@@ -199,10 +225,16 @@ def _traced_cases(R, S):
     flip = jnp.stack([jnp.eye(3), -jnp.eye(3)])
     times = jnp.asarray([0.0, 1, 1])
     keys = jnp.asarray(QUATS[0])
+
+    def aligned(a, b):
+        rotation, rssd = R.align_vectors(a, b)
+        return jnp.append(rotation.as_quat(), rssd)
+
     return {
         "zero quaternion": jax.jit(lambda q: R.from_quat(q).as_quat())(zero),
         "determinant -1": jax.jit(lambda m: R.from_matrix(m).as_quat())(flip),
         "slerp equal times": jax.jit(lambda t, q: S(t, R.from_quat(q)).times)(times, keys),
+        "align_vectors zero primary": jax.jit(aligned)(jnp.zeros((1, 3)), jnp.ones((1, 3))),
         "slerp outside": jax.jit(
             lambda t, q: S(jnp.asarray([0.0, 1, 2]), R.from_quat(q))(t).as_quat()
         )(jnp.asarray([-1.0, 0.5, 3]), keys),

@@ -55,7 +55,7 @@ def align_vectors(
     Raises:
         ValueError: shapes that differ or are not ``(n, 3)``; weights of the wrong shape, or
             (when concrete) negative, or more than one infinite; a zero primary vector. Under
-            ``jit`` bad weights give NaN.
+            ``jit`` bad weights or a zero primary vector give NaN.
 
     Sources: G. Wahba, "A least squares estimate of satellite attitude", SIAM Review 7 (1965)
     409; Davenport's q-method as stated by F. L. Markley, D. Mortari, "Quaternion attitude
@@ -105,8 +105,12 @@ def _check(a: ArrayLike, b: ArrayLike, weights: ArrayLike | None) -> tuple[Array
 def _align(a: Array, b: Array, weights: Array) -> tuple[Array, Array, Array]:
     infinite = jnp.isinf(weights)
     finite = jnp.where(infinite, 0, weights)
-    bad = jnp.any(weights < 0) | (jnp.sum(infinite) > 1)
-    q, sensitivity = _fixed_primary(a, b, finite, jnp.argmax(infinite))
+    primary = jnp.argmax(infinite)
+    # a zero primary vector (one pair, or the pair of infinite weight) has no direction
+    zero_primary = jnp.all(a[primary] == 0) | jnp.all(b[primary] == 0)
+    uses_primary = jnp.any(infinite) | (a.shape[0] == 1)
+    bad = jnp.any(weights < 0) | (jnp.sum(infinite) > 1) | (uses_primary & zero_primary)
+    q, sensitivity = _fixed_primary(a, b, finite, primary)
     if a.shape[0] > 1:
         q_wahba, sensitivity_wahba = _q_method(a, b, finite)
         use_primary = jnp.any(infinite)

@@ -129,3 +129,18 @@ def matrix(q: Float[Array, "*shape 4"]) -> Float[Array, "*shape 3 3"]:
         (2 * (xz - wy), 2 * (yz + wx), ww - xx - yy + zz),
     )
     return jnp.stack([_components.stack(row) for row in rows], axis=-2)
+
+
+def scipy_sign(q: Float[Array, "*shape 4"], decision: tuple) -> Float[Array, "*shape 4"]:
+    """``±q`` with the sign scipy's ``from_matrix`` gives: of ``decision = (R11, R22, R33,
+    tr R)``, the first largest picks the component made positive, ``x, y, z`` or ``w``
+    (Shepperd's method as scipy writes it: that component is computed as a positive root).
+    ``decision = (x², y², z², w²)`` orders the same for a unit quaternion."""
+    w, x, y, z = _components.unstack(q)
+    r11, r22, r33, trace = decision
+    first = (r11 >= r22) & (r11 >= r33) & (r11 >= trace)
+    second = ~first & (r22 >= r33) & (r22 >= trace)
+    third = ~first & ~second & (r33 >= trace)
+    chosen = jnp.where(first, x, jnp.where(second, y, jnp.where(third, z, w)))
+    s = jnp.where(chosen < 0, -1, 1).astype(q.dtype)
+    return _components.stack((s * w, s * x, s * y, s * z))

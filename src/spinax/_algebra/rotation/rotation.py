@@ -90,10 +90,11 @@ class Rotation(eqx.Module):
     ) -> "Rotation":
         """From rotation matrices; not-quite-orthogonal ones are first replaced by the nearest
         rotation (:func:`spinax.matrix.orthonormalize`) unless ``assume_valid``. A determinant
-        <= 0 is a ``ValueError``."""
+        <= 0 is a ``ValueError``. The quaternion's sign is scipy's (see ``_unit.scipy_sign``)."""
         matrix = _finite(check_square(matrix, 3, "matrix"), 2, "matrix")
         R = matrix if assume_valid else _matrix.orthonormalize(matrix)
-        return _of(quaternion_matrix.from_matrix(R))
+        diagonal = (R[..., 0, 0], R[..., 1, 1], R[..., 2, 2])
+        return _of(_unit.scipy_sign(quaternion_matrix.from_matrix(R), (*diagonal, sum(diagonal))))
 
     @staticmethod
     def from_rotvec(rotvec: Float[ArrayLike, "*shape 3"], degrees: bool = False) -> "Rotation":
@@ -210,6 +211,9 @@ class Rotation(eqx.Module):
         single pair or an infinite weight, as scipy).
         """
         q, rssd, sensitivity = align_vectors(a, b, weights)
+        # scipy's sign: that of its from_matrix of the same rotation (the matrix's diagonal
+        # and trace order as x², y², z², w² do)
+        q = _unit.scipy_sign(q, tuple(c * c for c in (q[..., 1], q[..., 2], q[..., 3], q[..., 0])))
         if return_sensitivity:
             n = 1 if jnp.ndim(a) == 1 else jnp.shape(a)[0]
             w = jnp.asarray(weights) if weights is not None else jnp.ones(n)
