@@ -25,12 +25,12 @@ def normalized(q: Float[Array, "*shape 4"], scalar_first: bool) -> Float[Array, 
     """``q / |q|``, scalar first, from ``q`` scalar first or last (scipy's ``from_quat``).
 
     ``|q|² = w² + x² + y² + z²``, as scipy computes it: a zero (or overflowing, |q| > 1e154
-    in float64) quaternion gives NaN, which ``Rotation`` rejects first when concrete. One
-    division (:func:`spinax._components.normalize`): XLA:CPU gives each divided component
-    that several outputs read an array of its own (``__mul__``: 8 of them for 2).
+    in float64) quaternion gives NaN, which ``Rotation`` rejects first when concrete.
     """
     c = _components.unstack(q)
-    return _components.stack(_components.normalize(c if scalar_first else (c[3], *c[:3])))
+    w, x, y, z = c if scalar_first else (c[3], c[0], c[1], c[2])
+    n = jnp.sqrt(w * w + x * x + y * y + z * z)
+    return _components.stack((w / n, x / n, y / n, z / n))
 
 
 def of_mrp(p: Float[Array, "*shape 3"]) -> Float[Array, "*shape 4"]:
@@ -85,8 +85,9 @@ def product(a: Float[Array, "*a 4"], b: Float[Array, "*b 4"]) -> Float[Array, "*
     """The Hamilton product ``a ⊗ b`` (apply ``b`` first), renormalised as scipy's ``__mul__``
     so that long chains stay unit; batch axes broadcast."""
     a, b = jnp.broadcast_arrays(a, b)
-    product = _components.multiply(_components.unstack(a), _components.unstack(b))
-    return _components.stack(_components.normalize(product))
+    w, x, y, z = _components.multiply(_components.unstack(a), _components.unstack(b))
+    n = jnp.sqrt(w * w + x * x + y * y + z * z)
+    return _components.stack((w / n, x / n, y / n, z / n))
 
 
 def angle(q: Float[Array, "*shape 4"]) -> Float[Array, "*shape"]:
