@@ -285,6 +285,18 @@ def test_align_vectors_antiparallel_primary():
     np.testing.assert_allclose(got, a, rtol=1e-14, atol=1e-15)
 
 
+def test_align_vectors_weights_ten_decades_apart_as_an_infinite_one():
+    """Weights (1e10, 1) near a half turn: the q-method's K holds the weak pair only to
+    eps × 1e10 (the eigenvector alone was 8e-6 off); the turn about the primary recovers it,
+    as close to the (inf, 1) solution as scipy's own test asks (1e-12)."""
+    small = R.from_rotvec(R.random(20, rng=0).as_rotvec() * 1e-4)
+    a = np.stack([np.stack([turn.apply([1.0, 0, 0]), [0.0, 1, 0]]) for turn in small])
+    b = np.broadcast_to([[-1.0, 0, 0], [0, 1, 0]], a.shape)
+    infinite = align(a, b, np.broadcast_to([np.inf, 1.0], (20, 2)))[0]
+    decades = align(a, b, np.broadcast_to([1e10, 1.0], (20, 2)))[0]
+    np.testing.assert_allclose(Q.to_matrix(decades), Q.to_matrix(infinite), rtol=0, atol=1e-12)
+
+
 @pytest.mark.slow  # ~17 s of CPU compiling the Jacobian; the fast check: the eigenvector rule
 def test_align_vectors_gradients():
     """With respect to a and b, of the rotation matrix, the sensitivity and (for a noisy fit)

@@ -34,7 +34,11 @@ def align_vectors(
     ``s`` of ``B`` (the eigenvalues of ``R(q)ᵀB``), ``κ = s₁s₂ + s₂s₃ + s₃s₁``,
     ``ζ = (s₁+s₂)(s₂+s₃)(s₃+s₁)``, it is ``mean(w) (κ I + B Bᵀ) / ζ``: the covariance of the
     rotation-vector error up to the harmonic mean of the measurement variances (Markley 1993),
-    computed from ``tr``, ``det`` and ``tr(H²)`` of ``H = R(q)ᵀB`` without an SVD.
+    computed from ``tr``, ``det`` and ``tr(H²)`` of ``H = R(q)ᵀB`` without an SVD. The
+    eigenvector is then turned about the pair of largest weight by the secondary step below
+    (the others' best turn about that vector, its own term left out: it is zero): at the
+    optimum that turn is zero, but where weights lie many decades apart ``K`` holds the smaller
+    ones only to ``eps × max(w)``, and the turn recovers them.
 
     One infinite weight, or a single pair: the ``a``/``b`` pair of infinite weight (the
     primary) is aligned exactly by the shortest rotation (π about an axis perpendicular to
@@ -131,7 +135,8 @@ def _q_method(a: Array, b: Array, weights: Array) -> tuple[Array, Array]:
     sigma = jnp.trace(B)
     z = jnp.stack([B[2, 1] - B[1, 2], B[0, 2] - B[2, 0], B[1, 0] - B[0, 1]])
     K = jnp.block([[sigma[None, None], z[None, :]], [z[:, None], B + B.T - sigma * jnp.eye(3)]])
-    q = _quaternion.canonicalize(dominant_eigenvector(K))
+    primary = jnp.argmax(weights)
+    q = _turn_about_primary(dominant_eigenvector(K), a, b, weights, primary)
     H = to_matrix(q).T @ B
     trace = jnp.trace(H)
     kappa = (trace * trace - jnp.sum(H * H.T)) / 2
@@ -152,13 +157,23 @@ def _fixed_primary(a: Array, b: Array, weights: Array, primary: Array) -> tuple[
     q_rest = _quaternion.multiply(_shortest(_quaternion.rotate(flip, b_hat), a_hat)[1], flip)
     q = jnp.where(size <= _ANTIPARALLEL * jnp.finfo(a.dtype).eps, q_rest, q)
     if a.shape[0] > 1:
-        c = _quaternion.rotate(q, b)
-        sin_term = jnp.sum(weights * (cross(c, a) @ a_hat))
-        cos_term = jnp.sum(weights * (jnp.sum(c * a, axis=-1) - (c @ a_hat) * (a @ a_hat)))
-        none = (sin_term == 0) & (cos_term == 0)  # no secondary information: no turn
-        phi = jnp.atan2(jnp.where(none, 0, sin_term), jnp.where(none, 1, cos_term))
-        q = _quaternion.multiply(_quaternion.from_rotvec(phi * a_hat), q)
+        q = _turn_about_primary(q, a, b, weights, primary)
     return _quaternion.canonicalize(q), jnp.full((3, 3), jnp.nan, a.dtype)
+
+
+def _turn_about_primary(q: Array, a: Array, b: Array, weights: Array, primary: Array) -> Array:
+    """``Exp(φ â) ⊗ q``, canonical: the turn about the primary vector ``â = a[primary]/|a|``
+    that best aligns the other pairs, ``φ = atan2(Σ w (c × a)·â, Σ w (c·a − (c·â)(a·â)))``
+    with ``c = R(q) b``; the primary's own terms are zero (left out, as round-off of a large
+    weight would not be), and no secondary information means no turn."""
+    a_hat, _, _ = unit_and_norm(a[primary])
+    weights = weights.at[primary].set(0)
+    c = _quaternion.rotate(q, b)
+    sin_term = jnp.sum(weights * (cross(c, a) @ a_hat))
+    cos_term = jnp.sum(weights * (jnp.sum(c * a, axis=-1) - (c @ a_hat) * (a @ a_hat)))
+    none = (sin_term == 0) & (cos_term == 0)
+    phi = jnp.atan2(jnp.where(none, 0, sin_term), jnp.where(none, 1, cos_term))
+    return _quaternion.canonicalize(_quaternion.multiply(_quaternion.from_rotvec(phi * a_hat), q))
 
 
 def _shortest(u: Array, v: Array) -> tuple[Array, Array]:
