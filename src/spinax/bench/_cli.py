@@ -15,10 +15,8 @@ BENCHMARKS = (
     "compile",
 )
 
-# What ``--help`` lists: what each benchmark measures, and how long a full run takes on the
-# 2-core AMD EPYC (Zen 3, AVX2) the documented figures come from (docs/benchmarks.md):
-# work-precision 6 min 51 s and throughput 3 min 43 s there, idle; stability 7 min 45 s and
-# exact-path 3 min 26 s while other jobs kept it busy (load average 10).
+# What ``--help`` lists: what each benchmark measures, and about how long a full run takes on
+# the 2-core machines that docs/benchmarks.md's boxes name (a shared machine takes longer).
 ABOUT = {
     "work-precision": (
         "final orientation and ω error against wall time and torque evaluations per body, "
@@ -33,7 +31,7 @@ ABOUT = {
     "throughput": (
         "particle-steps per second of every fixed-step solver against plain diffrax RK4, "
         "numba, numpy, jax-md and scipy",
-        "about 4 min",
+        "about 6 min",
     ),
     "exact-path": (
         "integrate's closed form against Renormalise(Tsit5) for 10,000 torque-free bodies, "
