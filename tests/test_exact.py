@@ -1,6 +1,8 @@
 """spinax.exact: the exact torque-free and damped motions against closed forms, the GNI and
 DETEST problems, the Dzhanibekov flip, scipy's DOP853/Radau, and central differences."""
 
+import os
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -430,10 +432,19 @@ def test_damped_motion_matches_scipy(known, gamma, method):
 
 
 def test_damped_motion_at_zero_damping_is_the_free_motion(known):
+    """At γ = 0, s(t) = t and e^{−γt} = 1 exactly, so the damped program computes the free
+    motion's numbers: bit for bit with XLA's default emitters (CI's SPINAX_TEST_XLA_DEFAULTS
+    step runs this test so); the elemental emitters that the suite compiles with
+    (conftest.py) fuse the two programs differently, within a few ulp of each vector's size."""
     inertia, _, _, q0, w0, q, w = known
     state = damped(inertia, np.zeros(len(w0)), spinax.State(q0, w0), T100)
-    np.testing.assert_array_equal(state.q, q)
-    np.testing.assert_array_equal(state.omega, w)
+    for got, want in ((state.q, q), (state.omega, w)):
+        if os.environ.get("SPINAX_TEST_XLA_DEFAULTS"):
+            np.testing.assert_array_equal(got, want)
+        else:
+            size = np.max(np.abs(np.asarray(want)), axis=-1, keepdims=True)
+            ulp = np.finfo(np.float64).eps * size
+            assert np.all(np.abs(np.asarray(got) - np.asarray(want)) <= 4 * ulp)
 
 
 def test_damping_time_map_near_zero():

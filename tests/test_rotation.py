@@ -278,9 +278,14 @@ def test_jit_vmap_grad_through_rotation():
         r = Rotation.from_rotvec(rotvec)
         return jnp.sum(r.apply(vectors) ** 2) + jnp.sum(r.magnitude())
 
-    rotvec = jnp.asarray(RNG.normal(size=(5, 3)))
+    # Angles in (0.1, 3) < π, whatever the module's generator drew before (xdist's order).
+    rng = np.random.default_rng(2)
+    axes = rng.normal(size=(5, 3))
+    rotvec = jnp.asarray(
+        axes / np.linalg.norm(axes, axis=-1, keepdims=True) * rng.uniform(0.1, 3, (5, 1))
+    )
     grad = jax.grad(loss)(rotvec)
-    # |R v|² does not depend on R; d|r|/dr = r/|r|.
+    # |R v|² does not depend on R; the magnitude is |r| below π, so d|r|/dr = r/|r|.
     np.testing.assert_allclose(
         grad, rotvec / jnp.linalg.norm(rotvec, axis=-1, keepdims=True), rtol=1e-10
     )
