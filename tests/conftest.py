@@ -2,21 +2,15 @@
 
 import os
 
-# Compilation is about four fifths of this suite's time. XLA:CPU's elemental emitters compile
-# in about half the time of its MLIR fusion emitters, and LLVM without its optimisation passes
-# in about four fifths of the rest; both compute the same IEEE arithmetic, the results differing
-# in round-off only (programs that run slower matter little here: each runs for milliseconds).
-# So the default tier compiles that way, to keep within 10 minutes on 2 cores.
-# SPINAX_TEST_XLA_DEFAULTS=1 runs the suite with XLA's defaults (users' configuration), which
-# CI's last step does on the files most sensitive to round-off.
+# XLA:CPU's MLIR fusion emitters take about twice as long to compile as its elemental emitters,
+# and compilation is about four fifths of this suite's time. The elemental emitters compute the
+# same functions to the same accuracy, differing in round-off only, so the default tier compiles
+# with them to keep within 10 minutes on 2 cores; SPINAX_TEST_XLA_DEFAULTS=1 runs the suite
+# with XLA's defaults (users' configuration), which CI's last step does on a sample.
 # This must be set before JAX creates its CPU client.
 if not os.environ.get("SPINAX_TEST_XLA_DEFAULTS"):
-    os.environ["XLA_FLAGS"] = " ".join(
-        [
-            os.environ.get("XLA_FLAGS", ""),
-            "--xla_cpu_use_fusion_emitters=false",
-            "--xla_backend_optimization_level=0",
-        ]
+    os.environ["XLA_FLAGS"] = (
+        os.environ.get("XLA_FLAGS", "") + " --xla_cpu_use_fusion_emitters=false"
     ).strip()
 
 import jax
