@@ -223,9 +223,9 @@ def atan2(y: ArrayLike, x: ArrayLike) -> Array:
     """``atan2(y, x) ∈ [−π, π]`` by arithmetic that XLA vectorises (within 2 ulp in float64,
     where ``jnp.arctan2`` is within 1); other dtypes keep ``jnp.arctan2``.
 
-    XLA:CPU calls scalar libm for float64 ``atan2``: 36 ms for 10⁶ values against 2.7 ms here
-    (2-core AMD EPYC), three of them the whole cost of an Euler-angle conversion. The octant
-    by selects (``t = min/max`` of ``|x|, |y|``), ``t > 0.66`` reduced by
+    XLA:CPU calls scalar libm for float64 ``atan2``, the whole cost of an Euler-angle
+    conversion (``python -m spinax.bench rotation`` measures it). The octant by selects
+    (``t = min/max`` of ``|x|, |y|``), ``t > 0.66`` reduced by
     ``atan t = π/4 + atan((t − 1)/(t + 1))``, then Cephes' rational function. Signed zeros,
     infinities and NaN as ``jnp.arctan2``; subnormal inputs count as 0 (XLA:CPU flushes them).
     The derivative is ``jnp.arctan2``'s, ``(x dy − y dx)/(x² + y²)``.

@@ -157,9 +157,9 @@ def half_angles(a, b, c, d):
     within the lock band of 0 or π.
 
     ``a, b, c, d`` need not be normalised (a common factor cancels). The vectorised
-    :func:`spinax._components.atan2` (XLA:CPU's float64 ``atan2`` is scalar libm, 13 times
-    slower). Safe norms keep the gradient finite at the poles; ``(a, b)`` vanishes at
-    ``θ2 = π`` and ``(c, d)`` at ``θ2 = 0``, where that half angle is not used, so atan2 gets a
+    :func:`spinax._components.atan2` (XLA:CPU's float64 ``atan2`` is scalar libm). Safe
+    norms keep the gradient finite at the poles; ``(a, b)`` vanishes at ``θ2 = π`` and
+    ``(c, d)`` at ``θ2 = 0``, where that half angle is not used, so atan2 gets a
     harmless ``(0, 1)`` there (the double where).
     """
     # The half sums are ratios, and so is the middle angle once (a, b, c, d) are rescaled by
