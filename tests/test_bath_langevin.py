@@ -121,16 +121,17 @@ def test_gradient_of_mean_square_omega_in_friction():
         return jnp.sum(ys.omega[-1] ** 2, -1)
 
     gammas = jnp.full(N, gamma)
-    per_body = np.asarray(jax.jit(jax.grad(lambda g: jnp.sum(squares(g))))(gammas))
+    # One compiled program for the gradient and for the differences' values.
+    total_and_grad = jax.jit(jax.value_and_grad(lambda g: jnp.sum(squares(g))))
+    per_body = np.asarray(total_and_grad(gammas)[1])
     x = 2 * gamma * t1 / moment
     expected = (3 * KT / moment) * (2 * t1 / moment) * np.exp(-x)
     mean, se = per_body.mean(), per_body.std(ddof=1) / np.sqrt(N)
     assert abs(mean - expected) < 5 * se
     assert se < 0.1 * abs(expected)
-    run = jax.jit(squares)
     eps = 1e-5
-    fd = (jnp.mean(run(gammas + eps)) - jnp.mean(run(gammas - eps))) / (2 * eps)
-    np.testing.assert_allclose(mean, fd, rtol=1e-6)
+    plus, minus = (total_and_grad(gammas + s * eps)[0] for s in (1, -1))
+    np.testing.assert_allclose(mean, (plus - minus) / (2 * eps * N), rtol=1e-6)
 
 
 def test_bad_input_names_the_field():

@@ -272,7 +272,10 @@ def scipy_jax(tmp_path_factory):
         f"import sys; sys.path.insert(0, {str(Path(__file__).parent)!r}); "
         f"import {Path(__file__).stem} as m; m._scipy_jax_main({str(path)!r})"
     )
-    env = {**os.environ, "SCIPY_ARRAY_API": "1", "JAX_PLATFORMS": "cpu"}
+    # scipy's eager calls compile ~800 one-operation programs; without LLVM's optimisation passes
+    # that takes a quarter less time, and the results differ in round-off only (compared to 1e-12).
+    flags = os.environ.get("XLA_FLAGS", "") + " --xla_backend_optimization_level=0"
+    env = {**os.environ, "SCIPY_ARRAY_API": "1", "JAX_PLATFORMS": "cpu", "XLA_FLAGS": flags}
     done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
     assert done.returncode == 0, done.stderr[-3000:]
     return pickle.loads(path.read_bytes())
