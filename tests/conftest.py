@@ -32,21 +32,29 @@ def rng():
     return np.random.default_rng(20261213)
 
 
-# Files whose module fixtures are costly (a fit, a subprocess of scipy or of four devices): each
-# runs on one xdist worker (``--dist loadgroup`` in pyproject.toml), so its fixtures are computed
-# once, not once per worker.
-ONE_WORKER = {
-    "test_exact.py",
-    "test_exact_special_motions.py",
-    "test_fit.py",
-    "test_fit_cli.py",
-    "test_fit_gyro.py",
+# The files that take longest (half a minute or more on 2 cores, longest first), sent to the
+# workers first so that no long file starts last.
+LONGEST_FIRST = (
+    "test_gradients.py",
+    "test_solver_battery.py",
+    "test_integrate.py",
+    "test_euler.py",
+    "test_float32.py",
+    "test_stepper.py",
+    "test_geometric_solvers.py",
     "test_rotation_scipy_parity.py",
-    "test_sharding.py",
-}
+    "test_fit.py",
+    "test_bath_langevin.py",
+    "test_rotation.py",
+)
 
 
 def pytest_collection_modifyitems(items):
+    # Each file runs on one xdist worker (``--dist loadgroup`` in pyproject.toml): its module
+    # fixtures (a fit, a subprocess of scipy or of four devices) are computed once, and the
+    # programs its tests share (module functions, eager operations) compile once, not once per
+    # worker.
     for item in items:
-        if item.path.name in ONE_WORKER:
-            item.add_marker(pytest.mark.xdist_group(item.path.stem))
+        item.add_marker(pytest.mark.xdist_group(item.path.stem))
+    rank = {name: i for i, name in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))
