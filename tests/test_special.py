@@ -11,6 +11,7 @@ import scipy.special as sp
 
 from spinax import special
 from spinax.special._carlson import rf_and_rj
+from spinax.special._partials import per_element_jvp
 
 ellipj = jax.jit(special.ellipj)
 ellipk = jax.jit(special.ellipk)
@@ -324,3 +325,29 @@ def test_carlson_derivative_rule_against_mpmath():
     for jac in (jax.jacfwd, jax.jacrev):
         got = jax.jit(jax.vmap(jac(both, argnums=(0, 1, 2, 3))))(*columns)
         np.testing.assert_allclose(np.stack(got, axis=-1), expected, rtol=1e-11, atol=1e-13)
+
+
+def test_partials_of_the_inputs_held_fixed_are_left_out(rng):
+    """``per_element_jvp`` in a rule with symbolic zeros: each input's gradient alone, or any
+    two together, is that input's block of the analytic gradient (the basis runs along the
+    differentiated inputs only, so their order must line up with the tangents')."""
+
+    @jax.custom_jvp
+    def f(x, v, s):  # per element: sin(x) |v|² e^s
+        return jnp.sin(x) * jnp.sum(v * v, axis=-1) * jnp.exp(s)
+
+    f.defjvp(
+        lambda primals, tangents: per_element_jvp(f.fun, primals, tangents, primals[0].shape),
+        symbolic_zeros=True,
+    )
+    x, v, s = rng.normal(size=4), rng.normal(size=(4, 3)), rng.normal(size=4)
+    value = np.sin(x) * np.sum(v * v, axis=-1) * np.exp(s)
+    analytic = (value / np.tan(x), 2 * v * (value / np.sum(v * v, axis=-1))[:, None], value)
+
+    def loss(*args):
+        return jnp.sum(f(*args))
+
+    for argnums in ((0,), (1,), (2,), (0, 2), (1, 2), (0, 1, 2)):
+        got = jax.grad(loss, argnums=argnums)(x, v, s)
+        for i, g in zip(argnums, got, strict=True):
+            np.testing.assert_allclose(g, analytic[i], rtol=1e-13)

@@ -83,6 +83,7 @@ derivatives in k² are analytic (``spinax.special._jacobi``), finite at mc = 0, 
 derivatives across it are right.
 """
 
+from functools import partial
 from typing import NamedTuple
 
 import jax
@@ -460,8 +461,9 @@ def principal_flow(moments: Array, q0: Array, m0: Array, omega0: Array):
     ``m``, ``free_motion`` starts from ``ω``; a steady rotation keeps ``ω0`` bit for bit).
 
     Returns ``at(t) -> (q^GP(t), m^P(t), ω^P(t))`` for times t of any shape broadcasting with
-    the batch. Derivatives are ``_flow``'s: per body, forward-mode partials along its 14 input
-    components (``special._partials``), so that reverse mode transposes products, not the flow.
+    the batch. Derivatives are ``_flow``'s: per body, forward-mode partials along those of its
+    14 input components that are differentiated (``special._partials``), so that reverse mode
+    transposes products, not the flow.
     """
     moments = check_last_axis(moments, 3, "moments")
     q0 = check_last_axis(q0, 4, "q0")
@@ -546,7 +548,7 @@ def _flow(moments: Array, q0: Array, m0: Array, omega0: Array, t: Array):
     return chosen(q_steady, q), chosen(m_steady_t, m), chosen(omega_steady_t, omega)
 
 
-@_flow.defjvp
+@partial(_flow.defjvp, symbolic_zeros=True)
 def _flow_jvp(primals, tangents):
     return per_element_jvp(_flow.fun, primals, tangents, primals[-1].shape)
 

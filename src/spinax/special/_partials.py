@@ -17,6 +17,11 @@ to its primal one (one program, a leading axis of K), and the derivatives are th
 of the same operations, accumulated forwards rather than backwards: equal to round-off).
 Forward mode (``jvp``, ``jacfwd``) and higher derivatives work through the rule as through any
 JAX function.
+
+Inputs that are not differentiated (a rule defined with ``symbolic_zeros=True`` receives a
+``SymbolicZero`` tangent for them) are held fixed: K counts only the others' components, and
+the run time of the partials falls with it (a closed-form gradient with respect to the moments
+and ω0 alone takes 9 of the 14 directions).
 """
 
 import math
@@ -24,13 +29,14 @@ from collections.abc import Callable
 
 import jax
 import jax.numpy as jnp
+from jax.custom_derivatives import SymbolicZero
 from jaxtyping import Array
 
 
 def per_element_jvp(
     function: Callable[..., object],
     primals: tuple[Array, ...],
-    tangents: tuple[Array, ...],
+    tangents: tuple[Array | SymbolicZero, ...],
     batch_shape: tuple[int, ...],
 ):
     """``(f(primals), Σ_k ∂f/∂x_k · ẋ_k)`` for f acting on each batch element alone.
@@ -39,28 +45,39 @@ def per_element_jvp(
         function: the undecorated function (``custom_jvp_function.fun``), positional arrays in.
         primals, tangents: as a ``custom_jvp`` rule receives them; each primal has shape
             ``batch_shape + component_shape`` (its own component shape, e.g. ``()`` or ``(3,)``).
+            A tangent may be a ``SymbolicZero`` (a rule defined with ``symbolic_zeros=True``):
+            that input is held fixed and its partials are not computed.
         batch_shape: the leading axes over which f acts elementwise.
 
     Returns:
         ``(out, tangent_out)``, pytrees of arrays with leading axes ``batch_shape``.
     """
+    moving = [i for i, t in enumerate(tangents) if not isinstance(t, SymbolicZero)]
     rank = len(batch_shape)
-    sizes = [math.prod(p.shape[rank:]) for p in primals]
+    varied = [primals[i] for i in moving]
+    sizes = [math.prod(p.shape[rank:]) for p in varied]
     count = sum(sizes)
-    dtype = jnp.result_type(*primals)
+    dtype = jnp.result_type(*varied)
+
+    def of_moving(*values):
+        arguments = list(primals)
+        for i, value in zip(moving, values, strict=True):
+            arguments[i] = value
+        return function(*arguments)
 
     def along(e):
         basis, start = [], 0
-        for p, size in zip(primals, sizes, strict=True):
+        for p, size in zip(varied, sizes, strict=True):
             component = e[start : start + size].reshape(p.shape[rank:]).astype(p.dtype)
             basis.append(jnp.broadcast_to(component, p.shape))
             start += size
-        return jax.jvp(function, primals, tuple(basis))
+        return jax.jvp(of_moving, tuple(varied), tuple(basis))
 
     # The primal output does not depend on the basis: computed once (out_axes None).
     out, partials = jax.vmap(along, out_axes=(None, 0))(jnp.eye(count, dtype=dtype))
     coefficients = jnp.concatenate(
-        [t.reshape(*batch_shape, size) for t, size in zip(tangents, sizes, strict=True)], axis=-1
+        [tangents[i].reshape(*batch_shape, size) for i, size in zip(moving, sizes, strict=True)],
+        axis=-1,
     )
     coefficients = jnp.moveaxis(coefficients, -1, 0)  # (K, *batch)
 
