@@ -370,3 +370,31 @@ def test_gradient_on_and_next_to_the_separatrix_through_integrate():
     g_moments, g_w0 = _separatrix_gradient(jnp.asarray(moments), jnp.asarray(SEPARATRIX_W0))
     got = np.concatenate([np.asarray(g_moments), np.asarray(g_w0)], axis=-1)
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-7 * np.abs(expected).max())
+
+
+def test_steady_derivatives_at_rest_whatever_the_batch():
+    """At ω = 0 the variational flow is exactly ``I + A t`` (A² = 0): q(t) moves by
+    ``q0 ⊗ (0, t δω/2)`` and ω(t) by δω. Each body's derivatives are the same bits alone and in
+    a batch, at rest beside a body at rest or beside a steady spin (whose batch takes the
+    scaling and squaring)."""
+    rest = (np.array([1.0, 1.7, 2.4]), Q0, np.zeros(3), 2.5)
+    spin = (np.array([1.0, 1.7, 2.4]), Q0, np.array([0.0, 1.3, 0.0]), 2.5)
+    d_omega = np.array([0.3, -0.2, 0.5])
+    tangents = (np.array([0.1, 0.2, -0.1]), np.zeros(4), d_omega, 0.0)
+
+    def jvp(*bodies):
+        primals = [jnp.asarray(np.stack(rows)) for rows in zip(*bodies, strict=True)]
+        tangent = [jnp.asarray(np.stack([t] * len(bodies))) for t in tangents]
+        _, (d_q, d_w) = jax.jvp(_free.steady_motion, primals, tangent)
+        return np.asarray(d_q), np.asarray(d_w)
+
+    d_q, d_w = jvp(rest)
+    expected_q = spinax.quaternion.multiply(Q0, np.concatenate([[0.0], 2.5 * d_omega / 2]))
+    np.testing.assert_allclose(d_q[0], expected_q, rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(d_w[0], d_omega)
+    alone = {"rest": (d_q[0], d_w[0]), "spin": tuple(d[0] for d in jvp(spin))}
+    for names in (("rest", "rest"), ("rest", "spin"), ("spin", "rest")):
+        batch = jvp(*({"rest": rest, "spin": spin}[n] for n in names))
+        for i, name in enumerate(names):
+            for got, want in zip((batch[0][i], batch[1][i]), alone[name], strict=True):
+                np.testing.assert_array_equal(got, want)

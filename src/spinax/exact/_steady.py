@@ -47,6 +47,19 @@ def _variational_matrix(
     return jnp.concatenate([jnp.concatenate(row, axis=-1) for row in rows], axis=-2)
 
 
+def _variational_flow(At: Float[Array, "*batch 9 9"], omega: Float[Array, "*batch 3"]):
+    """``exp(A t)``; ``I + A t`` exactly where ω = 0 (A² = 0 there). The closed form passes
+    ω = 0 for every body that is not steady, so a batch without steady bodies skips the
+    scaling and squaring (a ``lax.cond``; each body's result is the same in either branch)."""
+    at_rest = jnp.all(omega == 0, axis=-1)[..., None, None]
+    nilpotent = jnp.broadcast_to(jnp.eye(9, dtype=At.dtype), At.shape) + At
+    return jax.lax.cond(
+        jnp.all(at_rest),
+        lambda: nilpotent,
+        lambda: jnp.where(at_rest, nilpotent, expm(At, max_squarings=_MAX_SQUARINGS)),
+    )
+
+
 def _pure(v: Float[Array, "*batch 3"]) -> Float[Array, "*batch 4"]:
     return jnp.concatenate([jnp.zeros_like(v[..., :1]), v], axis=-1)
 
@@ -79,9 +92,7 @@ def _steady_motion_jvp(primals, tangents):
     d_moments, d_q0, d_omega0, d_t = tangents
     turn = quaternion.from_rotvec(omega0 * t[..., None])
     q = quaternion.multiply(q0, turn)
-    flow = expm(
-        _variational_matrix(moments, omega0) * t[..., None, None], max_squarings=_MAX_SQUARINGS
-    )
+    flow = _variational_flow(_variational_matrix(moments, omega0) * t[..., None, None], omega0)
     z0 = jnp.concatenate([jnp.zeros_like(d_omega0), d_omega0, d_moments], axis=-1)
     z = jnp.sum(flow * z0[..., None, :], axis=-1)
     d_q = (
